@@ -9,13 +9,14 @@
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np
-from scipy.linalg.lapack import dposv
 
 from rmp.errors import NonFiniteError, SingularError
+from rmp.kernels import solve
+from rmp.kernels.pullback import accumulate
+from rmp.kernels.solve import regularized_cholesky_solve
 
 
 class Rmp(NamedTuple):
@@ -46,20 +47,10 @@ def pullback(J: np.ndarray, Jdv: np.ndarray, a: np.ndarray, M: np.ndarray, weigh
         ``Pullback(f, M)`` with ``f = w sum J^T M (a - Jdv)`` and ``M = w sum J^T M J``.
 
     """
-    P, m, nv = J.shape
-    if P == 0:
-        return Pullback(np.zeros(nv), np.zeros((nv, nv)))
-    if m == 1:
-        Jw = J[:, 0, :] * (weight * M[:, 0, 0])[:, None]
-        return Pullback(Jw.T @ (a[:, 0] - Jdv[:, 0]), Jw.T @ J[:, 0, :])
-    if P == 1:
-        JM = J[0].T @ M[0]
-        if weight != 1.0:
-            JM = weight * JM
-        return Pullback(JM @ (a[0] - Jdv[0]), JM @ J[0])
-    JM = np.einsum("pmn,pmk->pnk", J, M)
-    JM *= weight
-    return Pullback(np.einsum("pnk,pk->n", JM, a - Jdv), np.einsum("pnk,pkl->nl", JM, J))
+    nv = J.shape[2]
+    out = Pullback(np.zeros(nv), np.zeros((nv, nv)))
+    accumulate(J, Jdv, a, M, float(weight), out.f, out.M)
+    return out
 
 
 def regularized_solve(
@@ -68,28 +59,22 @@ def regularized_solve(
     """Solve ``M qdd = f`` robustly (DESIGN §3).
 
     ``(f, M)`` are divided by ``max(1, max|M| / metric_scale)`` (keeps the ridge meaningful), a ridge
-    ``ridge * I`` is added, the system is solved by Cholesky, and ``qdd`` is scaled down to norm ``max_norm``.
+    ``ridge * I`` is added, the system is solved by Cholesky, and ``qdd`` is scaled down to norm ``max_norm``
+    (:func:`rmp.kernels.solve.regularized_cholesky_solve`).
 
     Raises:
         NonFiniteError: if ``M`` or ``f`` (or the result) holds NaN or infinity.
         SingularError: if ``M + ridge I`` is not positive definite.
 
     """
-    scale = float(np.abs(M).max(initial=0.0)) / metric_scale
-    if not math.isfinite(scale) or not math.isfinite(float(f @ f)):
+    qdd, status = regularized_cholesky_solve(M, f, float(metric_scale), float(ridge), float(max_norm))
+    if status == solve.OK:
+        return qdd
+    if status == solve.NOT_FINITE:
         raise NonFiniteError("the pulled-back metric or force is not finite")
-    A = M / scale if scale > 1.0 else M.copy()
-    b = f / scale if scale > 1.0 else f
-    A.flat[:: A.shape[0] + 1] += ridge
-    _, qdd, info = dposv(A, b)
-    if info != 0:
+    if status == solve.NOT_POSITIVE:
         raise SingularError(
             f"the metric is not positive definite after a ridge of {ridge:g}; "
             "add a Damping leaf or raise the ridge"
         )
-    norm = math.sqrt(float(qdd @ qdd))
-    if not math.isfinite(norm):
-        raise NonFiniteError("the resolved acceleration is not finite")
-    if norm > max_norm:
-        qdd *= max_norm / norm
-    return qdd
+    raise NonFiniteError("the resolved acceleration is not finite")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -107,12 +108,10 @@ class Flow:
         """Compute the kinematics once and return the summed pulled-back root RMP."""
         self.kinematics.compute(q, v)
         nv = self.kinematics.nv
-        f, M = np.zeros(nv), np.zeros((nv, nv))
+        total = Pullback(np.zeros(nv), np.zeros((nv, nv)))
         for leaf in self.leaves:
-            term = leaf.pullback(self.kinematics)
-            f += term.f
-            M += term.M
-        return Problem(f, M, self.kinematics.q, self.kinematics.v, self.leaves)
+            leaf.pullback(self.kinematics, total)
+        return Problem(total.f, total.M, self.kinematics.q, self.kinematics.v, self.leaves)
 
     def step(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Return the joint acceleration ``qdd`` (nv,) [rad/s^2] at state ``(q, v)``.
@@ -124,7 +123,7 @@ class Flow:
 
         """
         qdd = self.resolver.resolve(self.pullback(q, v))
-        if not np.isfinite(qdd).all():
+        if not math.isfinite(float(qdd @ qdd)):
             raise NonFiniteError(f"resolver {self.resolver!r} returned a non-finite acceleration")
         self.last_qdd = qdd
         return qdd

@@ -9,17 +9,20 @@ world origin) and its time derivative ``dJ``. Every task quantity of a point ``p
 - Velocity: ``p_dot = J_p q_dot``.
 - Curvature: ``Jdot_p q_dot = sum_k mask_k q_dot_k (dv_k + dw_k x p) + omega x p_dot``,
   with ``omega = sum_k mask_k q_dot_k w_k`` the body's angular velocity.
+
+Joint placements (needed for point positions) come from a compiled forward pass over the chain
+(:func:`rmp.kernels.points.joint_placements`), checked against Pinocchio's ``data.oMi`` when the object is
+made; models with other than 1-DoF revolute or prismatic joints read ``data.oMi`` instead. The point formulas
+above are compiled too (:mod:`rmp.kernels.points`).
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 import pinocchio as pin
 
 from rmp.errors import FrameNotFound, NonFiniteError, ShapeError
-from rmp.spatial import cross, skew
+from rmp.kernels import points as kernels
 
 
 class Kinematics:
@@ -32,6 +35,8 @@ class Kinematics:
         v: velocity of the last :meth:`compute` [rad/s].
         J: WORLD joint Jacobian, shape ``(6, nv)`` (linear rows first).
         dJ: its time derivative, shape ``(6, nv)``.
+        Jt: ``J.T`` (nv, 6), the C-ordered view the compiled kernels take.
+        dJt: ``dJ.T`` (nv, 6).
 
     """
 
@@ -49,7 +54,11 @@ class Kinematics:
         self.v = np.zeros(model.nv)
         self.J = np.zeros((6, model.nv))
         self.dJ = np.zeros((6, model.nv))
+        self.Jt, self.dJt = self.J.T, self.dJ.T
+        self._q_shape, self._v_shape = (model.nq,), (model.nv,)
         self._placements: np.ndarray | None = None
+        self._chain = _chain(model)
+        self._T = np.empty((model.njoints, 4, 4))
 
     def compute(self, q: np.ndarray, v: np.ndarray) -> None:
         """Run the Pinocchio pass at ``(q, v)``.
@@ -61,22 +70,30 @@ class Kinematics:
         """
         q = np.asarray(q, dtype=float)
         v = np.asarray(v, dtype=float)
-        if q.shape != (self.model.nq,):
-            raise ShapeError("q", (self.model.nq,), q.shape)
-        if v.shape != (self.model.nv,):
-            raise ShapeError("v", (self.model.nv,), v.shape)
-        if not math.isfinite(float(q @ q) + float(v @ v)):
+        if q.shape != self._q_shape:
+            raise ShapeError("q", self._q_shape, q.shape)
+        if v.shape != self._v_shape:
+            raise ShapeError("v", self._v_shape, v.shape)
+        if not kernels.all_finite(q, v):
             raise NonFiniteError(f"state must be finite: q={q}, v={v}")
         self.q, self.v = q, v
-        pin.computeJointJacobiansTimeVariation(self.model, self.data, q, v)
-        self.J = self.data.J
-        self.dJ = self.data.dJ
+        data = self.data
+        pin.computeJointJacobiansTimeVariation(self.model, data, q, v)
+        self.J, self.dJ = J, dJ = data.J, data.dJ
+        self.Jt, self.dJt = J.T, dJ.T
         self._placements = None
 
     def joint_placements(self) -> np.ndarray:
-        """World placements of every joint as homogeneous matrices ``(njoints, 4, 4)`` (cached per step)."""
+        """World placements of every joint as homogeneous matrices ``(njoints, 4, 4)``.
+
+        Computed once per step into a buffer that the next step overwrites.
+        """
         if self._placements is None:
-            self._placements = np.array([placement.homogeneous for placement in self.data.oMi])
+            if self._chain is None:
+                self._placements = np.array([placement.homogeneous for placement in self.data.oMi])
+            else:
+                kernels.joint_placements(self.q, *self._chain, self._T)
+                self._placements = self._T
         return self._placements
 
     def frame_id(self, name: str) -> int:
@@ -111,36 +128,73 @@ class Kinematics:
         ).reshape(-1, 3)
         return joints, joint_offsets
 
-    def points(self, joints: np.ndarray, offsets: np.ndarray):
+    def points(self, joints: np.ndarray, offsets: np.ndarray, out: tuple[np.ndarray, ...] | None = None):
         """Position, velocity, Jacobian and curvature of points attached to joints.
 
         Args:
             joints: parent joint of each point, shape ``(P,)``.
             offsets: point coordinates in its joint frame [m], shape ``(P, 3)``.
+            out: arrays to write into (same shapes as the result); new arrays if ``None``.
 
         Returns:
             ``(p (P, 3) [m], p_dot (P, 3) [m/s], J (P, 3, nv), Jdot_v (P, 3) [m/s^2])``.
 
         """
-        p = self.positions(joints, offsets)
-        return (p, *self.point_terms(joints, p))
+        if out is None:
+            P = len(joints)
+            out = (np.empty((P, 3)), np.empty((P, 3)), np.empty((P, 3, self.nv)), np.empty((P, 3)))
+        kernels.attached_points(
+            self.joint_placements(), self.Jt, self.dJt, self.v, self.supports, joints, offsets, *out
+        )
+        return out
 
     def positions(self, joints: np.ndarray, offsets: np.ndarray) -> np.ndarray:
         """World positions ``(P, 3)`` [m] of points given by parent joint and offset in the joint frame."""
-        T = self.joint_placements()[joints]  # (P, 4, 4)
-        return (T[:, :3, :3] * offsets[:, None, :]).sum(axis=2) + T[:, :3, 3]
+        return kernels.attached_positions(self.joint_placements(), joints, offsets)
 
     def point_terms(self, joints: np.ndarray, p: np.ndarray):
         """Velocity, Jacobian and curvature of world points ``p`` (P, 3).
 
         The points move rigidly with ``joints`` (P,).
         """
-        mask = self.supports[joints]  # (P, nv)
-        Sp = skew(p)
-        J = (self.J[:3] - Sp @ self.J[3:]) * mask[:, None, :]  # v_k + w_k x p = v_k - [p]_x w_k
-        mv = mask * self.v  # (P, nv)
-        p_dot = J @ self.v
-        omega_alpha = mv @ np.concatenate([self.J[3:], self.dJ[3:]]).T  # (P, 6): omega, alpha
-        # Jdot v = a_0 + alpha x p + omega x p_dot  with a_0 = sum mask v dv_k
-        jdv = mv @ self.dJ[:3].T - (Sp @ omega_alpha[:, 3:, None])[:, :, 0] + cross(omega_alpha[:, :3], p_dot)
-        return p_dot, J, jdv
+        return kernels.point_terms(self.Jt, self.dJt, self.v, self.supports, joints, p)
+
+
+def _chain(model: pin.Model):
+    """Arguments of :func:`rmp.kernels.points.joint_placements` for ``model`` (``None`` if it does not apply).
+
+    It applies when every joint is 1-DoF revolute or prismatic about a fixed axis of its frame; the result
+    is checked against Pinocchio's own placements at a few configurations.
+    """
+    n = model.njoints
+    kinds, axes = np.zeros(n, dtype=np.int64), np.zeros((n, 3))
+    for j in range(1, n):
+        joint = model.joints[j]
+        if joint.nq != 1 or joint.nv != 1:
+            return None
+        joint_data = joint.createData()
+        joint.calc(joint_data, np.zeros(model.nq))
+        S = np.asarray(joint_data.S, dtype=float).reshape(6)
+        if np.allclose(S[:3], 0.0) and np.isclose(np.linalg.norm(S[3:]), 1.0):
+            kinds[j], axes[j] = kernels.REVOLUTE, S[3:]
+        elif np.allclose(S[3:], 0.0) and np.isclose(np.linalg.norm(S[:3]), 1.0):
+            kinds[j], axes[j] = kernels.PRISMATIC, S[:3]
+        else:
+            return None
+    indices = np.array([joint.idx_q for joint in model.joints], dtype=np.int64)
+    chain = (
+        np.stack([np.array(model.parents, dtype=np.int64), kinds, np.maximum(indices, 0)], axis=1),
+        axes,
+        np.array([placement.homogeneous for placement in model.jointPlacements]),
+    )
+    data = model.createData()
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        q = rng.uniform(-np.pi, np.pi, model.nq)
+        pin.forwardKinematics(model, data, q)
+        expected = np.array([placement.homogeneous for placement in data.oMi])
+        T = np.empty((model.njoints, 4, 4))
+        kernels.joint_placements(q, *chain, T)
+        if not np.allclose(T, expected, atol=1e-12):
+            return None
+    return chain

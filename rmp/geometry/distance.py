@@ -1,126 +1,186 @@
-r"""Closed-form signed distances from points to primitives, in two phases for speed.
+r"""Closed-form signed distances from points to primitives, compiled, in two phases for speed.
 
-Phase 1, ``*_phi(p, ...)``: the signed distance ``phi`` [m] (negative inside) of every point ``p`` (P, 3) to
-every primitive of one type (O of them), shape (P, O). Phase 2, ``*_terms(p, params, r)``: for A selected
-pairs (point ``p_a``, primitive parameters gathered per pair), the unit gradient ``n = d phi / d p`` (A, 3),
-the curvature ``r^T H r`` (A,) of the Hessian ``H = d^2 phi / d p^2`` along the relative velocity ``r``
-(A, 3), and ``phi`` itself (A,), computed exactly.
-That is all the exact second derivative needs:
+Every primitive is packed into one row of ``PARAMS`` floats with a type code (:func:`pack`), so that one
+compiled loop handles any mix of obstacles. Phase 1, :func:`all_distances`: the signed distance ``phi`` [m]
+(negative inside) of every point to every primitive, shape (P, O). Phase 2, :func:`pair_terms`: for A
+selected (point, primitive) pairs, the unit gradient ``n = d phi / d p`` (A, 3), the curvature ``r^T H r``
+(A,) of the Hessian ``H = d^2 phi / d p^2`` along the relative velocity ``r`` (A, 3), and ``phi`` (A,),
+computed exactly. That is all the exact second derivative needs:
 ``d^2/dt^2 phi(p - s) = n . p_ddot + (p_dot - s_dot)^T H (p_dot - s_dot)`` for an obstacle translating at
 constant velocity ``s_dot``.
 
 - Sphere (centre ``c``, radius ``R``): ``w = p - c``, ``phi = |w| - R``, ``n = w/|w|``,
   ``H = (I - n n^T)/|w|``.
-- Capsule (segment ``a b``, unit axis ``e``, radius ``R``): ``w = p - closest point``, ``phi = |w| - R``,
-  ``n = w/|w|``, ``H = (I - n n^T - [0 < t < 1] e e^T)/|w|`` (``t`` the segment parameter).
+- Capsule (segment ``a b``, axis ``e = b - a``, radius ``R``): ``w = p - closest point``, ``phi = |w| - R``,
+  ``n = w/|w|``, ``H = (I - n n^T - [0 < t < 1] e e^T / |e|^2)/|w|`` (``t`` the segment parameter).
 - Box (centre, half extents ``h``, rotation ``R``): in box coordinates ``l``, ``d = |l| - h``; outside,
   ``phi = |max(d, 0)|``, ``n = R sign(l) max(d, 0)/phi``, ``H = R (D - n_l n_l^T) R^T / phi`` with ``D`` the
   diagonal of the axes where ``d > 0`` (zero on faces, an edge term on edges, a point term at corners);
   inside, ``phi = max_i d_i``, ``n = R sign(l_i) e_i`` on that axis, ``H = 0``.
 - Plane (unit normal ``u``, offset ``o``): ``phi = u . p - o``, ``n = u``, ``H = 0``.
+
+Row layout: sphere ``[c, R]``; capsule ``[a, b, R]``; box ``[c, h, R (row-major)]``; plane ``[u, o]``.
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
+
 import numpy as np
 
+from rmp.geometry.primitives import Box, Capsule, Plane, Primitive, Sphere
+from rmp.kernels.jit import inline, njit
+
 EPS = 1e-9
+PARAMS = 15
+SPHERE, CAPSULE, BOX, PLANE = 0, 1, 2, 3
+KINDS = {Sphere: SPHERE, Capsule: CAPSULE, Box: BOX, Plane: PLANE}
 
 
-def _norm(w: np.ndarray) -> np.ndarray:
-    return np.sqrt((w * w).sum(axis=-1))
+def pack(obstacles: Sequence[Primitive]) -> tuple[np.ndarray, np.ndarray]:
+    """Type codes (O,) and parameter rows (O, ``PARAMS``) of ``obstacles`` (see the module docstring)."""
+    kinds = np.array([KINDS[type(ob)] for ob in obstacles], dtype=np.int64)
+    params = np.zeros((len(obstacles), PARAMS))
+    for row, ob in zip(params, obstacles, strict=True):
+        if isinstance(ob, Sphere):
+            row[:4] = *ob.center, ob.radius
+        elif isinstance(ob, Capsule):
+            row[:7] = *ob.a, *ob.b, ob.radius
+        elif isinstance(ob, Box):
+            row[:] = *ob.center, *ob.half_extents, *ob.rotation.reshape(9)
+        else:
+            row[:4] = *ob.normal, ob.offset
+    return kinds, params
 
 
-def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.einsum("ij,ij->i", a, b)
+@inline
+def _capsule_point(prm, p0, p1, p2):
+    """Closest point's offset ``w = p - closest``, segment parameter ``t`` (unclipped), ``|e|^2``."""
+    e0, e1, e2 = prm[3] - prm[0], prm[4] - prm[1], prm[5] - prm[2]
+    length2 = max(e0 * e0 + e1 * e1 + e2 * e2, EPS)
+    t = ((p0 - prm[0]) * e0 + (p1 - prm[1]) * e1 + (p2 - prm[2]) * e2) / length2
+    tc = min(max(t, 0.0), 1.0)
+    return p0 - (prm[0] + tc * e0), p1 - (prm[1] + tc * e1), p2 - (prm[2] + tc * e2), t, length2
 
 
-def _point_terms(w: np.ndarray, r: np.ndarray):
-    """Gradient, ``r^T H r`` and value of ``|w|`` (the distance to a point), for stacks (A, 3)."""
-    norm = np.maximum(np.sqrt(_dot(w, w)), EPS)
-    n = w / norm[:, None]
-    nr = _dot(n, r)
-    return n, (_dot(r, r) - nr * nr) / norm, norm
+@inline
+def _rotate_t(prm, w0, w1, w2):
+    """``R^T w`` for the box rotation stored row-major in ``prm[6:15]``."""
+    return (
+        prm[6] * w0 + prm[9] * w1 + prm[12] * w2,
+        prm[7] * w0 + prm[10] * w1 + prm[13] * w2,
+        prm[8] * w0 + prm[11] * w1 + prm[14] * w2,
+    )
 
 
-def sphere_phi(p: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> np.ndarray:
-    """Signed distances (P, O) of points (P, 3) to spheres ``centers`` (O, 3), ``radii`` (O,).
+@inline
+def signed_distance(kind, prm, p0, p1, p2):
+    """Signed distance [m] of the point ``(p0, p1, p2)`` to the primitive ``(kind, prm)``."""
+    if kind == SPHERE:
+        w0, w1, w2 = p0 - prm[0], p1 - prm[1], p2 - prm[2]
+        return math.sqrt(w0 * w0 + w1 * w1 + w2 * w2) - prm[3]
+    if kind == CAPSULE:
+        w0, w1, w2, _, _ = _capsule_point(prm, p0, p1, p2)
+        return math.sqrt(w0 * w0 + w1 * w1 + w2 * w2) - prm[6]
+    if kind == BOX:
+        l0, l1, l2 = _rotate_t(prm, p0 - prm[0], p1 - prm[1], p2 - prm[2])
+        d0, d1, d2 = abs(l0) - prm[3], abs(l1) - prm[4], abs(l2) - prm[5]
+        inside = max(d0, d1, d2)
+        if inside > 0.0:
+            o0, o1, o2 = max(d0, 0.0), max(d1, 0.0), max(d2, 0.0)
+            return math.sqrt(o0 * o0 + o1 * o1 + o2 * o2)
+        return inside
+    return prm[0] * p0 + prm[1] * p1 + prm[2] * p2 - prm[3]
 
-    Computed as ``sqrt(|p|^2 - 2 p.c + |c|^2)`` (one matrix product): accurate to about 1e-8 m near contact,
-    enough to select pairs; :func:`sphere_terms` recomputes the selected pairs exactly.
+
+@inline
+def _point_terms(w0, w1, w2, r0, r1, r2):
+    """``(r^T H r, |w|, n)`` of the distance ``|w|`` to a point, ``n = w / |w|``."""
+    norm = max(math.sqrt(w0 * w0 + w1 * w1 + w2 * w2), EPS)
+    n0, n1, n2 = w0 / norm, w1 / norm, w2 / norm
+    nr = n0 * r0 + n1 * r1 + n2 * r2
+    return (r0 * r0 + r1 * r1 + r2 * r2 - nr * nr) / norm, norm, n0, n1, n2
+
+
+@inline
+def _box_terms(prm, p0, p1, p2, r0, r1, r2):
+    """:func:`distance_terms` of a box (see the module docstring)."""
+    l0, l1, l2 = _rotate_t(prm, p0 - prm[0], p1 - prm[1], p2 - prm[2])
+    v0, v1, v2 = _rotate_t(prm, r0, r1, r2)
+    d0, d1, d2 = abs(l0) - prm[3], abs(l1) - prm[4], abs(l2) - prm[5]
+    s0, s1, s2 = (1.0 if l0 >= 0.0 else -1.0), (1.0 if l1 >= 0.0 else -1.0), (1.0 if l2 >= 0.0 else -1.0)
+    dmax = max(d0, d1, d2)
+    if dmax > 0.0:
+        o0, o1, o2 = max(d0, 0.0), max(d1, 0.0), max(d2, 0.0)
+        phi = max(math.sqrt(o0 * o0 + o1 * o1 + o2 * o2), EPS)
+        n0, n1, n2 = s0 * o0 / phi, s1 * o1 / phi, s2 * o2 / phi
+        free2 = (
+            (v0 * v0 if d0 > 0.0 else 0.0) + (v1 * v1 if d1 > 0.0 else 0.0) + (v2 * v2 if d2 > 0.0 else 0.0)
+        )
+        nr = n0 * v0 + n1 * v1 + n2 * v2
+        quad = (free2 - nr * nr) / phi
+    else:
+        phi, quad = dmax, 0.0
+        n0 = n1 = n2 = 0.0
+        if d0 == dmax:
+            n0 = s0
+        elif d1 == dmax:
+            n1 = s1
+        else:
+            n2 = s2
+    return (
+        quad,
+        phi,
+        prm[6] * n0 + prm[7] * n1 + prm[8] * n2,
+        prm[9] * n0 + prm[10] * n1 + prm[11] * n2,
+        prm[12] * n0 + prm[13] * n1 + prm[14] * n2,
+    )
+
+
+@inline
+def distance_terms(kind, prm, p0, p1, p2, r0, r1, r2):
+    """``(r^T H r, phi, n_x, n_y, n_z)`` at the point ``p`` moving at ``r`` relative to the primitive.
+
+    ``phi`` is the signed distance, ``n`` its unit gradient and ``H`` its Hessian.
     """
-    squared = (p * p).sum(axis=1)[:, None] - 2.0 * (p @ centers.T) + (centers * centers).sum(axis=1)
-    return np.sqrt(np.maximum(squared, 0.0)) - radii
+    if kind == SPHERE:
+        quad, norm, n0, n1, n2 = _point_terms(p0 - prm[0], p1 - prm[1], p2 - prm[2], r0, r1, r2)
+        return quad, norm - prm[3], n0, n1, n2
+    if kind == CAPSULE:
+        w0, w1, w2, t, length2 = _capsule_point(prm, p0, p1, p2)
+        quad, norm, n0, n1, n2 = _point_terms(w0, w1, w2, r0, r1, r2)
+        if 0.0 < t < 1.0:
+            er = (prm[3] - prm[0]) * r0 + (prm[4] - prm[1]) * r1 + (prm[5] - prm[2]) * r2
+            quad -= er * er / length2 / norm
+        return quad, norm - prm[6], n0, n1, n2
+    if kind == BOX:
+        return _box_terms(prm, p0, p1, p2, r0, r1, r2)
+    return 0.0, prm[0] * p0 + prm[1] * p1 + prm[2] * p2 - prm[3], prm[0], prm[1], prm[2]
 
 
-def sphere_terms(p: np.ndarray, centers: np.ndarray, radii: np.ndarray, r: np.ndarray):
-    """Gradients (A, 3), curvatures (A,) and exact distances (A,) for pairs of points and spheres."""
-    n, quad, norm = _point_terms(p - centers, r)
-    return n, quad, norm - radii
+@njit
+def all_distances(points, kinds, params):
+    """Signed distances (P, O) [m] of points (P, 3) to the packed primitives ``kinds`` (O,), ``params``."""
+    P, O = points.shape[0], kinds.shape[0]  # noqa: E741
+    out = np.empty((P, O))
+    for i in range(P):
+        for o in range(O):
+            out[i, o] = signed_distance(kinds[o], params[o], points[i, 0], points[i, 1], points[i, 2])
+    return out
 
 
-def _segment(p, a, axis, length2):
-    t = ((p - a) * axis).sum(axis=-1) / length2
-    return t
+@njit
+def pair_terms(points, obstacle, kinds, params, r):
+    """Gradients (A, 3), curvatures (A,) and signed distances (A,) of pairs ``(points[a], obstacle[a])``.
 
-
-def capsule_phi(p: np.ndarray, a: np.ndarray, b: np.ndarray, radii: np.ndarray) -> np.ndarray:
-    """Signed distances (P, O) of points (P, 3) to capsules ``a, b`` (O, 3), ``radii`` (O,)."""
-    axis = b - a
-    length2 = np.maximum((axis * axis).sum(axis=1), EPS)
-    t = np.clip(_segment(p[:, None, :], a[None], axis[None], length2), 0.0, 1.0)
-    return _norm(p[:, None, :] - (a[None] + t[..., None] * axis[None])) - radii
-
-
-def capsule_terms(p: np.ndarray, a: np.ndarray, b: np.ndarray, radii: np.ndarray, r: np.ndarray):
-    """Gradients (A, 3), curvatures (A,) and distances (A,) for pairs of points and capsules."""
-    axis = b - a
-    length2 = np.maximum((axis * axis).sum(axis=1), EPS)
-    t = _segment(p, a, axis, length2)
-    interior = (t > 0.0) & (t < 1.0)
-    t = np.clip(t, 0.0, 1.0)
-    n, quad, norm = _point_terms(p - (a + t[:, None] * axis), r)
-    er = _dot(axis, r) / np.sqrt(length2)
-    return n, quad - interior * er * er / norm, norm - radii
-
-
-def box_phi(
-    p: np.ndarray, centers: np.ndarray, half_extents: np.ndarray, rotations: np.ndarray
-) -> np.ndarray:
-    """Signed distances (P, O) of points (P, 3) to boxes (O, 3), (O, 3), (O, 3, 3) world-from-box."""
-    local = ((p[:, None, :] - centers[None])[:, :, :, None] * rotations[None]).sum(axis=2)  # R^T (p - c)
-    d = np.abs(local) - half_extents[None]
-    outside = _norm(np.maximum(d, 0.0))
-    inside = d.max(axis=2)
-    return np.where(inside > 0.0, outside, inside)
-
-
-def box_terms(
-    p: np.ndarray, centers: np.ndarray, half_extents: np.ndarray, rotations: np.ndarray, r: np.ndarray
-):
-    """Gradients (A, 3), curvatures (A,) and distances (A,) for pairs of points and boxes."""
-    local = ((p - centers)[:, :, None] * rotations).sum(axis=1)
-    r_local = (r[:, :, None] * rotations).sum(axis=1)
-    d = np.abs(local) - half_extents
-    sign = np.where(local >= 0.0, 1.0, -1.0)
-    positive = np.maximum(d, 0.0)
-    outside = np.maximum(_norm(positive), EPS)
-    is_out = d.max(axis=1) > 0.0
-    n_out = sign * positive / outside[:, None]
-    n_in = sign * (np.arange(3) == d.argmax(axis=1)[:, None])
-    n_local = np.where(is_out[:, None], n_out, n_in)
-    free = d > 0.0
-    nr = (n_out * r_local).sum(axis=1)
-    quad = ((free * r_local * r_local).sum(axis=1) - nr * nr) / outside * is_out
-    n = (rotations * n_local[:, None, :]).sum(axis=2)
-    return n, quad, np.where(is_out, outside, d.max(axis=1))
-
-
-def plane_phi(p: np.ndarray, normals: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-    """Signed distances (P, O) of points (P, 3) to half-spaces ``normals . p <= offsets`` (O, 3), (O,)."""
-    return p @ normals.T - offsets
-
-
-def plane_terms(p: np.ndarray, normals: np.ndarray, offsets: np.ndarray, r: np.ndarray):
-    """Gradients (A, 3), zero curvatures (A,) and distances (A,) for pairs of points and half-spaces."""
-    return normals, np.zeros(len(p)), _dot(p, normals) - offsets
+    ``r`` (A, 3) holds the relative velocities.
+    """
+    A = points.shape[0]
+    n, quad, phi = np.empty((A, 3)), np.empty(A), np.empty(A)
+    for a in range(A):
+        o = obstacle[a]
+        quad[a], phi[a], n[a, 0], n[a, 1], n[a, 2] = distance_terms(
+            kinds[o], params[o], points[a, 0], points[a, 1], points[a, 2], r[a, 0], r[a, 1], r[a, 2]
+        )
+    return n, quad, phi

@@ -17,9 +17,10 @@ from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
-from rmp.algebra import Pullback, pullback
+from rmp.algebra import Pullback
 from rmp.distributions import Distribution, Gaussian, Samples, check_distribution
 from rmp.errors import InvalidGain, NonFiniteError, ShapeError
+from rmp.kernels.pullback import accumulate
 from rmp.kinematics import Kinematics
 from rmp.maps.base import TaskMap, TaskState
 
@@ -100,6 +101,8 @@ class Leaf:
             out = self.policy(task.x, task.xd)
             if out is None:
                 terms = self._inactive(task)
+            elif type(out[0]) is np.ndarray and out[0].ndim == 2:  # the common case, first
+                terms = LeafTerms(task, out[0], out[1])
             elif isinstance(out[0], Samples | Gaussian):
                 terms = self._stochastic(task, out, P, m)
             else:
@@ -153,16 +156,24 @@ class Leaf:
             raise NonFiniteError(f"{self.name}: policy returned a non-finite acceleration or metric")
         return a, M
 
-    def pullback(self, kinematics: Kinematics) -> Pullback:
-        """Evaluate the leaf and pull its RMPs back to joint space.
+    def pullback(self, kinematics: Kinematics, out: Pullback | None = None) -> Pullback:
+        """Evaluate the leaf and pull its RMPs back to joint space, adding into ``out`` if given.
 
-        The pullback goes through the map's own fast path if it has one.
+        The pullback goes through the map's own ``pullback_into`` if it has one (a structured Jacobian),
+        else through :func:`rmp.kernels.pullback.accumulate`.
         """
         terms = self.evaluate(kinematics)
-        fast = getattr(self.map, "pullback", None)
+        if out is None:
+            out = Pullback(np.zeros(kinematics.nv), np.zeros((kinematics.nv, kinematics.nv)))
+        task = terms.task
+        if task.x.shape[0] == 0:
+            return out
+        fast = getattr(self.map, "pullback_into", None)
         if fast is not None:
-            return fast(terms.task, terms.a, terms.M, self.weight)
-        return pullback(terms.task.J, terms.task.Jdv, terms.a, terms.M, self.weight)
+            fast(task, terms.a, terms.M, self.weight, out.f, out.M)
+        else:
+            accumulate(task.J, task.Jdv, terms.a, terms.M, self.weight, out.f, out.M)
+        return out
 
     def __repr__(self) -> str:
         params = ", ".join(f"{k}={v!r}" for k, v in self.params.items())

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
 
 from rmp.geometry.primitives import Primitive
+from rmp.kernels.jit import njit
 from rmp.leaves.base import Leaf
 from rmp.maps.sphere_distance import SphereObstacleDistance
 
@@ -43,18 +45,41 @@ class DistancePolicy(Leaf):
 
     def policy(self, x: np.ndarray, xd: np.ndarray):
         """Repulsion plus gated damping, barrier metric modulated to zero at the radius."""
-        x_plus = np.maximum(x[:, 0], 0.0)
-        v = xd[:, 0]
-        gate = 0.5 - 0.5 * np.tanh(v * (0.5 / self.damping_velocity_gate_length_scale))  # 1 - sigmoid(v / l)
-        a = self.repulsion_gain * np.exp(x_plus * (-1.0 / self.repulsion_std_dev))
-        a -= (self.damping_gain * gate * v) / (
-            x_plus * (1.0 / self.damping_std_dev) + self.damping_robustness_eps
+        return barrier_policy(
+            x,
+            xd,
+            self.repulsion_gain,
+            self.repulsion_std_dev,
+            self.damping_gain,
+            self.damping_std_dev,
+            self.damping_robustness_eps,
+            self.damping_velocity_gate_length_scale,
+            self.metric_scalar,
+            self.metric_exploder_std_dev,
+            self.metric_exploder_eps,
+            self.metric_modulation_radius,
         )
-        ramp = np.maximum(1.0 - x_plus * (1.0 / self.metric_modulation_radius), 0.0)
-        M = (self.metric_scalar * gate * ramp * ramp) / (
-            x_plus * (1.0 / self.metric_exploder_std_dev) + self.metric_exploder_eps
+
+
+@njit
+def barrier_policy(
+    x, xd, eta_rep, sigma_rep, eta_damp, sigma_d, eps_d, gate_scale, mu, sigma_m, eps_m, radius
+):
+    """:meth:`DistancePolicy.policy` for clearances ``x`` and velocities ``xd`` (P, 1).
+
+    Returns ``a`` (P, 1) and ``M`` (P, 1, 1).
+    """
+    P = x.shape[0]
+    a, M = np.empty((P, 1)), np.empty((P, 1, 1))
+    for p in range(P):
+        x_plus, v = max(x[p, 0], 0.0), xd[p, 0]
+        gate = 0.5 - 0.5 * math.tanh(v * (0.5 / gate_scale))  # 1 - sigmoid(v / l)
+        a[p, 0] = eta_rep * math.exp(x_plus * (-1.0 / sigma_rep)) - (eta_damp * gate * v) / (
+            x_plus * (1.0 / sigma_d) + eps_d
         )
-        return a, M
+        ramp = max(1.0 - x_plus * (1.0 / radius), 0.0)
+        M[p, 0, 0] = (mu * gate * ramp * ramp) / (x_plus * (1.0 / sigma_m) + eps_m)
+    return a, M
 
 
 class CollisionAvoidance(DistancePolicy):

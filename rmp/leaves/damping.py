@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from rmp.kernels.jit import njit
 from rmp.leaves.base import Leaf
 from rmp.maps.joints import JointSpace
 
@@ -24,5 +25,14 @@ class Damping(Leaf):
 
     def policy(self, x: np.ndarray, xd: np.ndarray):
         """Pure damping with an isotropic metric."""
-        n = x.shape[1]
-        return -self.accel_d_gain * xd, (self.metric_scalar * np.eye(n))[None]
+        return damping_policy(xd, self.accel_d_gain, self.metric_scalar)
+
+
+@njit
+def damping_policy(xd, k_d, mu):
+    """``a = -k_d xd`` (1, n), ``M = mu I`` (1, n, n)."""
+    n = xd.shape[1]
+    M = np.zeros((1, n, n))
+    for i in range(n):
+        M[0, i, i] = mu
+    return -k_d * xd, M

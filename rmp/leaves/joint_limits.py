@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from rmp.kernels.jit import njit
 from rmp.leaves.base import Leaf
 from rmp.maps.joints import JointLimitDistance
 
@@ -43,14 +46,28 @@ class JointLimits(Leaf):
 
     def policy(self, x: np.ndarray, xd: np.ndarray):
         """Barrier acceleration and velocity-gated barrier metric per bound."""
-        x_plus = np.maximum(x[:, 0], 0.0)
-        v = xd[:, 0]
-        gate = 0.5 - 0.5 * np.tanh(v * (0.5 / self.metric_velocity_gate_length_scale))  # 1 - sigmoid(v / l_v)
-        a = self.accel_potential_gain / (
-            x_plus * (1.0 / self.accel_potential_exploder_length_scale) + self.accel_potential_exploder_eps
+        return limit_policy(
+            x,
+            xd,
+            self.accel_potential_gain,
+            self.accel_potential_exploder_length_scale,
+            self.accel_potential_exploder_eps,
+            self.accel_damper_gain,
+            self.metric_scalar,
+            self.metric_length_scale,
+            self.metric_exploder_eps,
+            self.metric_velocity_gate_length_scale,
         )
-        a -= (self.accel_damper_gain * gate) * v
-        M = (self.metric_scalar * gate) / (
-            x_plus * (1.0 / self.metric_length_scale) + self.metric_exploder_eps
-        )
-        return a, M
+
+
+@njit
+def limit_policy(x, xd, k_pot, l_pot, eps_pot, k_damp, mu, l_m, eps_m, gate_scale):
+    """:meth:`JointLimits.policy` for bound distances ``x`` and velocities ``xd`` (P, 1)."""
+    P = x.shape[0]
+    a, M = np.empty((P, 1)), np.empty((P, 1, 1))
+    for p in range(P):
+        x_plus, v = max(x[p, 0], 0.0), xd[p, 0]
+        gate = 0.5 - 0.5 * math.tanh(v * (0.5 / gate_scale))  # 1 - sigmoid(v / l_v)
+        a[p, 0] = k_pot / (x_plus * (1.0 / l_pot) + eps_pot) - (k_damp * gate) * v
+        M[p, 0, 0] = (mu * gate) / (x_plus * (1.0 / l_m) + eps_m)
+    return a, M

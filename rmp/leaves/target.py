@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from rmp.errors import ShapeError
+from rmp.kernels.jit import njit
 from rmp.leaves.base import Leaf
 from rmp.maps.frame_position import FramePosition
 
@@ -55,14 +56,42 @@ class Target(Leaf):
 
     def policy(self, x: np.ndarray, xd: np.ndarray):
         """Soft-normalized attractor with a distance-dependent metric (see the class docstring)."""
-        d = self.position - x[0]
-        dd = float(d @ d)
-        norm = math.sqrt(dd)
-        a = (self.accel_p_gain / (norm + self.accel_norm_eps)) * d - self.accel_d_gain * xd[0]
-        alpha = (1.0 - self.min_metric_alpha) * math.exp(-dd / (2.0 * self.metric_alpha_length_scale**2))
-        alpha += self.min_metric_alpha
-        beta = math.exp(-dd / (2.0 * self.proximity_metric_boost_length_scale**2))
-        boost = beta * self.proximity_metric_boost_scalar + 1.0 - beta
-        directional = np.outer(d, d) * (boost * (1.0 - alpha) * self.min_metric_scalar / max(dd, 1e-300))
-        directional.flat[::4] += boost * alpha * self.max_metric_scalar
-        return a[None], directional[None]
+        return target_policy(
+            self.position,
+            x,
+            xd,
+            self.accel_p_gain,
+            self.accel_d_gain,
+            self.accel_norm_eps,
+            self.max_metric_scalar,
+            self.min_metric_scalar,
+            self.metric_alpha_length_scale,
+            self.min_metric_alpha,
+            self.proximity_metric_boost_scalar,
+            self.proximity_metric_boost_length_scale,
+        )
+
+
+@njit
+def target_policy(goal, x, xd, k_p, k_d, eps, mu_near, mu_far, l_alpha, alpha_min, boost_scalar, l_boost):
+    """:meth:`Target.policy` for one point ``x``, ``xd`` (1, m): ``a`` (1, m), ``M`` (1, m, m)."""
+    m = x.shape[1]
+    d = np.empty(m)
+    dd = 0.0
+    for i in range(m):
+        d[i] = goal[i] - x[0, i]
+        dd += d[i] * d[i]
+    norm = math.sqrt(dd)
+    a, M = np.empty((1, m)), np.empty((1, m, m))
+    gain = k_p / (norm + eps)
+    for i in range(m):
+        a[0, i] = gain * d[i] - k_d * xd[0, i]
+    alpha = (1.0 - alpha_min) * math.exp(-dd / (2.0 * l_alpha**2)) + alpha_min
+    beta = math.exp(-dd / (2.0 * l_boost**2))
+    boost = beta * boost_scalar + 1.0 - beta
+    directional = boost * (1.0 - alpha) * mu_far / max(dd, 1e-300)
+    for i in range(m):
+        for j in range(m):
+            M[0, i, j] = d[i] * d[j] * directional
+        M[0, i, i] += boost * alpha * mu_near
+    return a, M

@@ -12,6 +12,9 @@ from rmp.kinematics import Kinematics
 class TaskState(NamedTuple):
     """Task coordinates of ``P`` stacked tasks of dimension ``m`` at one ``(q, q_dot)``.
 
+    Built-in maps write into buffers of their own that the next :meth:`TaskMap.compute` overwrites, and
+    constant Jacobians are read-only: copy what you keep across steps.
+
     Attributes:
         x: task values, shape ``(P, m)``.
         xd: task velocities ``J q_dot``, shape ``(P, m)``.

@@ -3,21 +3,18 @@
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
 from rmp.kinematics import Kinematics
 from rmp.maps.base import TaskState
-
-LWA = pin.LOCAL_WORLD_ALIGNED
 
 
 class FramePosition:
     """Position of a frame's origin, optionally offset by ``offset`` in the frame's coordinates.
 
-    Map ``x = R_f offset + p_f`` (3,); Jacobian ``J`` = the point's LOCAL_WORLD_ALIGNED linear Jacobian;
-    curvature ``Jdot q_dot`` = the point's classical acceleration at zero joint acceleration. Without an
-    offset both come straight from Pinocchio (``getFrameJacobian`` and ``getFrameJacobianTimeVariation``);
-    with one, from the vectorized point formulas of :mod:`rmp.kinematics`.
+    Map ``x = R_f offset + p_f`` (3,); Jacobian ``J`` = the point's LOCAL_WORLD_ALIGNED linear Jacobian
+    (Pinocchio's ``getFrameJacobian`` for the origin); curvature ``Jdot q_dot`` = the point's classical
+    acceleration at zero joint acceleration. All from the point formulas of :mod:`rmp.kinematics` on
+    Pinocchio's joint Jacobians, in one compiled call.
     """
 
     def __init__(self, frame: str, offset=(0.0, 0.0, 0.0)):
@@ -28,18 +25,12 @@ class FramePosition:
         """Resolve the frame name (raises :class:`rmp.errors.FrameNotFound`)."""
         self.frame_id = kinematics.frame_id(self.frame)
         self._joints, self._offsets = kinematics.attach(np.array([self.frame_id]), self.offset[None, :])
-        self._origin = not self.offset.any()
+        nv = kinematics.nv
+        self._out = (np.empty((1, 3)), np.empty((1, 3)), np.empty((1, 3, nv)), np.empty((1, 3)))
 
     def compute(self, kinematics: Kinematics) -> TaskState:
-        """Return the ``(1, 3)`` task state of the point."""
-        if not self._origin:
-            p, p_dot, J, jdv = kinematics.points(self._joints, self._offsets)
-            return TaskState(p, p_dot, J, jdv)
-        model, data, fid = kinematics.model, kinematics.data, self.frame_id
-        x = pin.updateFramePlacement(model, data, fid).translation
-        J = pin.getFrameJacobian(model, data, fid, LWA)[:3]
-        jdv = pin.getFrameJacobianTimeVariation(model, data, fid, LWA)[:3] @ kinematics.v
-        return TaskState(x[None], (J @ kinematics.v)[None], J[None], jdv[None])
+        """Return the ``(1, 3)`` task state of the point (in buffers that the next step overwrites)."""
+        return TaskState(*kinematics.points(self._joints, self._offsets, self._out))
 
     def __repr__(self) -> str:
         return f"FramePosition(frame={self.frame!r}, offset={self.offset.tolist()})"

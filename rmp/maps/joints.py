@@ -6,8 +6,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from rmp.algebra import Pullback
 from rmp.errors import InvalidGain
+from rmp.kernels.jit import njit
+from rmp.kernels.pullback import accumulate_limits, accumulate_selected
 from rmp.kinematics import Kinematics
 from rmp.maps.base import TaskState
 
@@ -36,28 +37,19 @@ class JointSpace:
                 raise InvalidGain(f"unknown joints {unknown}; valid joints: {', '.join(names)}")
             self.index = np.array([model.joints[model.getJointId(j)].idx_v for j in self.joints])
         self.selection = np.eye(model.nv)[self.index]
-        self._identity = len(self.index) == model.nv and bool(np.all(self.index == np.arange(model.nv)))
+        m = len(self.index)
+        self._J, self._zeros = _constant(self.selection[None]), _constant(np.zeros((1, m)))
+        self._x, self._xd = np.empty((1, m)), np.empty((1, m))
         self._nv = model.nv
 
     def compute(self, kinematics: Kinematics) -> TaskState:
-        """Return the ``(1, m)`` task state."""
-        m = len(self.index)
-        return TaskState(
-            kinematics.q[self.index][None],
-            kinematics.v[self.index][None],
-            self.selection[None],
-            np.zeros((1, m)),
-        )
+        """Return the ``(1, m)`` task state (in buffers that the next step overwrites)."""
+        selected_state(kinematics.q, kinematics.v, self.index, self._x, self._xd)
+        return TaskState(self._x, self._xd, self._J, self._zeros)
 
-    def pullback(self, task: TaskState, a: np.ndarray, M: np.ndarray, weight: float) -> Pullback:
-        """``f = w S^T M a``, ``M_q = w S^T M S`` without forming products with the selection matrix."""
-        Mw = weight * M[0] if weight != 1.0 else M[0]
-        if self._identity:
-            return Pullback(Mw @ a[0], Mw)
-        f, Mq = np.zeros(self._nv), np.zeros((self._nv, self._nv))
-        f[self.index] = Mw @ a[0]
-        Mq[np.ix_(self.index, self.index)] = Mw
-        return Pullback(f, Mq)
+    def pullback_into(self, task: TaskState, a, M, weight: float, f: np.ndarray, A: np.ndarray) -> None:
+        """Add ``w S^T M a`` to ``f`` and ``w S^T M S`` to ``A`` without products with the selection ``S``."""
+        accumulate_selected(self.index, a, M, weight, f, A)
 
     def __repr__(self) -> str:
         return f"JointSpace(joints={self.joints})"
@@ -82,25 +74,42 @@ class JointLimitDistance:
         self.index = np.flatnonzero(keep)
         self.q_min, self.q_max = q_min[self.index], q_max[self.index]
         eye = np.eye(model.nv)[self.index]
-        self.J = np.concatenate([eye, -eye])[:, None, :]
+        self.J = _constant(np.concatenate([eye, -eye])[:, None, :])
+        k = len(self.index)
+        self._zeros = _constant(np.zeros((2 * k, 1)))
+        self._x, self._xd = np.empty((2 * k, 1)), np.empty((2 * k, 1))
         self._nv = model.nv
 
     def compute(self, kinematics: Kinematics) -> TaskState:
-        """Return the ``(2 k, 1)`` task state."""
-        q, v = kinematics.q[self.index], kinematics.v[self.index]
-        x = np.concatenate([q - self.q_min, self.q_max - q])[:, None]
-        xd = np.concatenate([v, -v])[:, None]
-        return TaskState(x, xd, self.J, np.zeros_like(x))
+        """Return the ``(2 k, 1)`` task state (in buffers that the next step overwrites)."""
+        limit_state(kinematics.q, kinematics.v, self.index, self.q_min, self.q_max, self._x, self._xd)
+        return TaskState(self._x, self._xd, self.J, self._zeros)
 
-    def pullback(self, task: TaskState, a: np.ndarray, M: np.ndarray, weight: float) -> Pullback:
-        """Diagonal pullback: ``f_j = w (m_lo a_lo - m_hi a_hi)``, ``M_jj = w (m_lo + m_hi)``."""
-        k = len(self.index)
-        m = weight * M[:, 0, 0]
-        ma = m * a[:, 0]
-        f, Mq = np.zeros(self._nv), np.zeros(self._nv)
-        f[self.index] = ma[:k] - ma[k:]
-        Mq[self.index] = m[:k] + m[k:]
-        return Pullback(f, np.diag(Mq))
+    def pullback_into(self, task: TaskState, a, M, weight: float, f: np.ndarray, A: np.ndarray) -> None:
+        """Diagonal pullback: ``f_j += w (m_lo a_lo - m_hi a_hi)``, ``A_jj += w (m_lo + m_hi)``."""
+        accumulate_limits(self.index, a, M, weight, f, A)
 
     def __repr__(self) -> str:
         return "JointLimitDistance()"
+
+
+def _constant(array: np.ndarray) -> np.ndarray:
+    array.setflags(write=False)
+    return array
+
+
+@njit
+def selected_state(q, v, index, x, xd):
+    """Write ``x = q[index]`` and ``x_dot = v[index]`` (1, m)."""
+    for j in range(index.shape[0]):
+        x[0, j], xd[0, j] = q[index[j]], v[index[j]]
+
+
+@njit
+def limit_state(q, v, index, q_min, q_max, x, xd):
+    """Write the bound distances ``x = [q - q_min; q_max - q]`` and their velocities (2 k, 1)."""
+    k = index.shape[0]
+    for j in range(k):
+        qj, vj = q[index[j]], v[index[j]]
+        x[j, 0], x[j + k, 0] = qj - q_min[j], q_max[j] - qj
+        xd[j, 0], xd[j + k, 0] = vj, -vj

@@ -6,8 +6,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from rmp.geometry.distance import distance_terms, signed_distance
 from rmp.geometry.obstacle_set import ObstacleSet
 from rmp.geometry.primitives import Primitive
+from rmp.kernels.jit import njit
+from rmp.kernels.points import attached_positions, point_terms_into
 from rmp.kinematics import Kinematics
 from rmp.maps.base import TaskState, empty_state
 
@@ -26,6 +29,8 @@ class SphereObstacleDistance:
     - curvature ``Jdot q_dot = n^T Jdot_c q_dot + (c_dot - u_o)^T H (c_dot - u_o)`` (exact for an obstacle at
       constant velocity).
 
+    Both phases and the sphere terms run in one compiled pass (:func:`clearances`).
+
     After :meth:`compute`, ``pairs`` (A, 2) holds the ``(sphere, obstacle)`` indices of the tasks, and
     ``min_distance`` / ``min_pair`` the smallest clearance over all pairs (``inf`` / ``None`` without
     obstacles).
@@ -35,9 +40,9 @@ class SphereObstacleDistance:
         self.spheres = spheres
         self.cutoff = float(cutoff)
         self.set_obstacles(obstacles)
-        self.sphere_index = self.obstacle_index = np.zeros(0, dtype=int)
+        self._pair_buffer = np.zeros((0, 2), dtype=np.int64)
+        self._count, self._flat = 0, -1
         self.min_distance = np.inf
-        self.min_pair: tuple[int, int] | None = None
 
     def set_obstacles(self, obstacles: Sequence[Primitive]) -> None:
         """Replace the obstacles (called when obstacles move)."""
@@ -51,31 +56,92 @@ class SphereObstacleDistance:
 
     def compute(self, kinematics: Kinematics) -> TaskState:
         """Return the ``(A, 1)`` task state of the active pairs."""
-        if len(self.obstacles) == 0 or len(self._radii) == 0:
-            self.sphere_index = self.obstacle_index = np.zeros(0, dtype=int)
-            self.min_distance, self.min_pair = np.inf, None
+        size = len(self.obstacles) * len(self._radii)
+        if size == 0:
+            self._count, self._flat, self.min_distance = 0, -1, np.inf
             return empty_state(1, self._nv)
-        c = kinematics.positions(self._joints, self._offsets)
-        x = self.obstacles.distances(c) - self._radii[:, None]
-        flat = int(x.argmin())
-        self.min_distance = float(x.flat[flat])
-        self.min_pair = divmod(flat, x.shape[1])
-        s, o = np.nonzero(x < self.cutoff)
-        self.sphere_index, self.obstacle_index = s, o
-        if s.size == 0:
-            return empty_state(1, self._nv)
-        c_dot, J_c, jdv_c = kinematics.point_terms(self._joints, c)
-        rel = c_dot[s]
-        if self.obstacles.moving:
-            rel = rel - self.obstacles.velocities[o]
-        n, quad, phi = self.obstacles.terms(c[s], o, rel)
-        n3 = n[:, None, :]
-        J = n3 @ J_c[s]  # (A, 1, nv)
-        xd = (n3 @ rel[:, :, None])[:, :, 0]
-        jdv = (n3 @ jdv_c[s][:, :, None])[:, :, 0] + quad[:, None]
-        return TaskState((phi - self._radii[s])[:, None], xd, J, jdv)
+        if self._pair_buffer.shape[0] < size:
+            self._pair_buffer = np.zeros((size, 2), dtype=np.int64)
+        x, xd, J, jdv, self.min_distance, self._flat = clearances(
+            kinematics.joint_placements(),
+            self._joints,
+            self._offsets,
+            self._radii,
+            kinematics.supports,
+            kinematics.Jt,
+            kinematics.dJt,
+            kinematics.v,
+            self.obstacles.kinds,
+            self.obstacles.params,
+            self.obstacles.velocities,
+            self.cutoff,
+            self._pair_buffer,
+        )
+        self._count = x.shape[0]
+        return TaskState(x, xd, J, jdv)
+
+    @property
+    def min_pair(self) -> tuple[int, int] | None:
+        """``(sphere, obstacle)`` of the smallest clearance of the last step (``None`` without obstacles)."""
+        return None if self._flat < 0 else divmod(int(self._flat), len(self.obstacles))
+
+    @property
+    def sphere_index(self) -> np.ndarray:
+        """Sphere index (A,) of each task of the last step."""
+        return self._pair_buffer[: self._count, 0]
+
+    @property
+    def obstacle_index(self) -> np.ndarray:
+        """Obstacle index (A,) of each task of the last step."""
+        return self._pair_buffer[: self._count, 1]
 
     @property
     def pairs(self) -> np.ndarray:
         """``(sphere, obstacle)`` indices (A, 2) of the tasks of the last step."""
-        return np.stack([self.sphere_index, self.obstacle_index], axis=1)
+        return self._pair_buffer[: self._count].copy()
+
+
+@njit
+def clearances(T, joints, offsets, radii, supports, Jt, dJt, v, kinds, params, velocities, cutoff, pairs):
+    """The task state of :class:`SphereObstacleDistance`, all pairs in one pass.
+
+    Returns:
+        ``(x, x_dot, J, Jdot_v)`` of the pairs closer than ``cutoff`` (shapes (A, 1), (A, 1), (A, 1, nv),
+        (A, 1)), the smallest clearance over all pairs and its flat index ``s O + o``. The sphere and obstacle
+        indices of the pairs go to ``pairs[:A]`` (at least (S O, 2)).
+
+    """
+    S, O, nv = joints.shape[0], kinds.shape[0], Jt.shape[0]  # noqa: E741
+    c = attached_positions(T, joints, offsets)
+    gap = np.empty((S, O))
+    count, best, best_flat = 0, np.inf, 0
+    for s in range(S):
+        for o in range(O):
+            g = signed_distance(kinds[o], params[o], c[s, 0], c[s, 1], c[s, 2]) - radii[s]
+            gap[s, o] = g
+            if g < best:
+                best, best_flat = g, s * O + o
+            if g < cutoff:
+                count += 1
+    x, xd, jdv = np.empty((count, 1)), np.empty((count, 1)), np.empty((count, 1))
+    Jx = np.empty((count, 1, nv))
+    Jc, c_dot, jdv_c = np.empty((3, nv)), np.empty(3), np.empty(3)
+    a = 0
+    for s in range(S):
+        ready = False
+        for o in range(O):
+            if gap[s, o] >= cutoff:
+                continue
+            if not ready:
+                point_terms_into(Jt, dJt, v, supports[joints[s]], c[s], Jc, c_dot, jdv_c)
+                ready = True
+            r0, r1, r2 = c_dot[0] - velocities[o, 0], c_dot[1] - velocities[o, 1], c_dot[2] - velocities[o, 2]
+            quad, phi, n0, n1, n2 = distance_terms(kinds[o], params[o], c[s, 0], c[s, 1], c[s, 2], r0, r1, r2)
+            x[a, 0] = phi - radii[s]
+            xd[a, 0] = n0 * r0 + n1 * r1 + n2 * r2
+            jdv[a, 0] = n0 * jdv_c[0] + n1 * jdv_c[1] + n2 * jdv_c[2] + quad
+            for k in range(nv):
+                Jx[a, 0, k] = n0 * Jc[0, k] + n1 * Jc[1, k] + n2 * Jc[2, k]
+            pairs[a, 0], pairs[a, 1] = s, o
+            a += 1
+    return x, xd, Jx, jdv, best, best_flat

@@ -1,0 +1,86 @@
+r"""Pullbacks of stacked task RMPs, accumulated into the root RMP.
+
+For ``P`` stacked tasks with Jacobians ``J_p`` (m, nv), curvatures ``c_p = Jdot_p q_dot``, accelerations
+``a_p`` and metrics ``M_p``, and a leaf weight ``w``:
+``f += w sum_p J_p^T M_p (a_p - c_p)`` and ``A += w sum_p J_p^T M_p J_p``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rmp.kernels.jit import inline, njit
+
+
+@njit
+def accumulate(J, Jdv, a, M, weight, f, A):
+    """Add the pullback of tasks ``(J (P, m, nv), Jdv (P, m), a (P, m), M (P, m, m))`` into ``f``, ``A``."""
+    P, m, nv = J.shape
+    if m == 1:
+        _accumulate_scalar(J, Jdv, a, M, weight, f, A)
+        return
+    JM = np.empty((nv, m))
+    e = np.empty(m)
+    for p in range(P):
+        for j in range(m):
+            e[j] = a[p, j] - Jdv[p, j]
+        for i in range(nv):
+            for j in range(m):
+                s = 0.0
+                for k in range(m):
+                    s += J[p, k, i] * M[p, k, j]
+                JM[i, j] = weight * s
+        for i in range(nv):
+            s = 0.0
+            for j in range(m):
+                s += JM[i, j] * e[j]
+            f[i] += s
+            for c in range(nv):
+                s = 0.0
+                for j in range(m):
+                    s += JM[i, j] * J[p, j, c]
+                A[i, c] += s
+
+
+@inline
+def _accumulate_scalar(J, Jdv, a, M, weight, f, A):
+    """:func:`accumulate` for 1-D tasks: ``f += w sum_p m_p e_p J_p``, ``A += J^T W``, ``W_p = w m_p J_p``."""
+    P, nv = J.shape[0], J.shape[2]
+    rows = np.ascontiguousarray(J).reshape(P, nv)
+    W = np.empty((P, nv))
+    for p in range(P):
+        wm = weight * M[p, 0, 0]
+        we = wm * (a[p, 0] - Jdv[p, 0])
+        for i in range(nv):
+            W[p, i] = wm * rows[p, i]
+            f[i] += we * rows[p, i]
+    A += rows.T @ W
+
+
+@njit
+def accumulate_selected(index, a, M, weight, f, A):
+    """Add the pullback of one task ``x = S q`` selecting the coordinates ``index`` (m,) of ``q``.
+
+    ``J = S``, ``Jdot q_dot = 0``: ``f[index] += w M a``, ``A[index, index] += w M`` (``a`` (1, m), ``M``
+    (1, m, m)).
+    """
+    m = index.shape[0]
+    for j in range(m):
+        s = 0.0
+        for k in range(m):
+            s += M[0, j, k] * a[0, k]
+            A[index[j], index[k]] += weight * M[0, j, k]
+        f[index[j]] += weight * s
+
+
+@njit
+def accumulate_limits(index, a, M, weight, f, A):
+    """Add the pullback of the ``2 k`` bound distances ``[q - q_min; q_max - q]`` of joints ``index`` (k,).
+
+    ``J = [S; -S]``: ``f_j += w (m_lo a_lo - m_hi a_hi)``, ``A_jj += w (m_lo + m_hi)``.
+    """
+    k = index.shape[0]
+    for j in range(k):
+        lo, hi = M[j, 0, 0], M[j + k, 0, 0]
+        f[index[j]] += weight * (lo * a[j, 0] - hi * a[j + k, 0])
+        A[index[j], index[j]] += weight * (lo + hi)
