@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+import math
+from ctypes import c_int
+
+import daqp
 import numpy as np
 import qpsolvers
 
 from rmp.algebra import regularized_solve
-from rmp.errors import InfeasibleError, InvalidGain, NonFiniteError
+from rmp.errors import InfeasibleError, InvalidGain
+from rmp.kernels.jit import njit
 from rmp.resolvers.base import Problem
 
 
@@ -28,17 +33,31 @@ def acceleration_bounds(q, v, q_min, q_max, v_max, a_max, dt):
         acceleration that comes closest, ``lb = ub``.
 
     """
-    room_up = np.maximum(q_max - q, 0.0)
-    room_down = np.maximum(q - q_min, 0.0)
-    v_up = a_max * (np.sqrt(dt * dt + 2.0 * room_up / a_max) - dt)
-    v_down = a_max * (np.sqrt(dt * dt + 2.0 * room_down / a_max) - dt)
-    ub = np.minimum.reduce([a_max, (v_max - v) / dt, (v_up - v) / dt])
-    lb = np.maximum.reduce([-a_max, (-v_max - v) / dt, (-v_down - v) / dt])
-    bad = lb > ub
-    if bad.any():
-        brake = np.clip(-v / dt, -a_max, a_max)
-        lb = np.where(bad, brake, lb)
-        ub = np.where(bad, brake, ub)
+    return _bounds(
+        np.asarray(q, dtype=float),
+        np.asarray(v, dtype=float),
+        np.asarray(q_min, dtype=float),
+        np.asarray(q_max, dtype=float),
+        np.asarray(v_max, dtype=float),
+        np.asarray(a_max, dtype=float),
+        float(dt),
+    )
+
+
+@njit
+def _bounds(q, v, q_min, q_max, v_max, a_max, dt):
+    """:func:`acceleration_bounds`, one joint at a time."""
+    n = q.shape[0]
+    lb, ub = np.empty(n), np.empty(n)
+    for j in range(n):
+        a = a_max[j]
+        v_up = a * (math.sqrt(dt * dt + 2.0 * max(q_max[j] - q[j], 0.0) / a) - dt)
+        v_down = a * (math.sqrt(dt * dt + 2.0 * max(q[j] - q_min[j], 0.0) / a) - dt)
+        hi = min(a, (v_max[j] - v[j]) / dt, (v_up - v[j]) / dt)
+        lo = max(-a, (-v_max[j] - v[j]) / dt, (-v_down - v[j]) / dt)
+        if lo > hi:
+            lo = hi = min(max(-v[j] / dt, -a), a)
+        lb[j], ub[j] = lo, hi
     return lb, ub
 
 
@@ -48,7 +67,8 @@ class Constrained:
     ``qdd = argmin_{lb <= qdd <= ub} 1/2 qdd^T A qdd - f^T qdd``.
 
     The bounds come from :func:`acceleration_bounds` over the control period ``dt`` [s]; the QP is solved with
-    ``qpsolvers`` (``daqp`` by default). The metric is scaled and ridged as in :class:`~rmp.Deterministic`.
+    ``qpsolvers`` (``daqp`` by default, called directly). The metric is scaled and ridged as in
+    :class:`~rmp.Deterministic`.
 
     Args:
         dt: control period the bounds look ahead [s].
@@ -84,26 +104,56 @@ class Constrained:
 
     def bounds(self, q: np.ndarray, v: np.ndarray):
         """The box ``(lb, ub)`` at state ``(q, v)``."""
-        return acceleration_bounds(q, v, *self.limits, self.dt)
+        return _bounds(q, v, *self.limits, self.dt)
 
     def resolve(self, problem: Problem) -> np.ndarray:
         """Solve the box QP; the unconstrained answer is used directly when it is already inside the box."""
         lb, ub = self.bounds(problem.q, problem.v)
         M, f = problem.M, problem.f
-        if not (np.isfinite(M).all() and np.isfinite(f).all()):
-            raise NonFiniteError("the pulled-back metric or force is not finite")
-        free = regularized_solve(M, f, self.metric_scale, self.ridge)
-        if np.all(free >= lb) and np.all(free <= ub):
+        free = regularized_solve(M, f, self.metric_scale, self.ridge)  # raises on non-finite input
+        if _inside(free, lb, ub):
             return free
-        scale = max(1.0, float(np.abs(M).max()) / self.metric_scale)
-        P = M / scale
-        P.flat[:: P.shape[0] + 1] += self.ridge
-        qdd = qpsolvers.solve_qp(P, -f / scale, lb=lb, ub=ub, solver=self.solver)
-        if qdd is None or not np.isfinite(qdd).all():
+        P, c = _scaled_objective(M, f, self.metric_scale, self.ridge)
+        if self.solver == "daqp":
+            no_rows, box = np.zeros((0, len(f))), np.zeros(len(f), dtype=c_int)  # bounds only
+            qdd, _, exitflag, _ = daqp.solve(P, c, no_rows, ub, lb, box)
+            qdd = qdd if exitflag > 0 else None
+        else:
+            qdd = qpsolvers.solve_qp(P, c, lb=lb, ub=ub, solver=self.solver)
+        if qdd is None or not _clip_finite(qdd, lb, ub):
             raise InfeasibleError(
                 f"the box QP had no solution (solver {self.solver}); bounds lb={lb}, ub={ub}"
             )
-        return np.clip(qdd, lb, ub)
+        return qdd
 
     def __repr__(self) -> str:
         return f"Constrained(dt={self.dt}, solver={self.solver!r})"
+
+
+@njit
+def _inside(x, lb, ub):
+    """Whether ``lb <= x <= ub`` holds for every entry."""
+    for j in range(x.shape[0]):
+        if not lb[j] <= x[j] <= ub[j]:
+            return False
+    return True
+
+
+@njit
+def _scaled_objective(M, f, metric_scale, ridge):
+    """``(P, c) = (M / s + ridge I, -f / s)`` with ``s = max(1, max|M| / metric_scale)``."""
+    scale = max(1.0, np.abs(M).max() / metric_scale)
+    P = M / scale
+    for j in range(P.shape[0]):
+        P[j, j] += ridge
+    return P, -f / scale
+
+
+@njit
+def _clip_finite(x, lb, ub):
+    """Clip ``x`` into ``[lb, ub]`` in place; ``False`` if an entry is not finite."""
+    for j in range(x.shape[0]):
+        if not math.isfinite(x[j]):
+            return False
+        x[j] = min(max(x[j], lb[j]), ub[j])
+    return True
