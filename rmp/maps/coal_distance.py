@@ -18,7 +18,8 @@ from rmp.maps.base import TaskState, empty_state
 class GeometryPairDistance:
     """Signed distances ``x_k = d(G_a, G_b)`` [m] of geometry pairs of a Pinocchio ``GeometryModel``.
 
-    One ``computeDistances`` call per step evaluates every pair (convex hulls make it a few microseconds).
+    One ``computeDistances`` call per step evaluates every pair (convex hulls make it a few microseconds);
+    the results are read one by one only when the closest pair is within the cutoff.
     With witness points ``w_a, w_b`` and unit normal ``n`` from ``a`` to ``b``:
 
     - Jacobian ``J = n^T (J_{w_b} - J_{w_a})``: exact where the distance is differentiable, the witness points
@@ -73,10 +74,13 @@ class GeometryPairDistance:
         pin.updateGeometryPlacements(
             kinematics.model, kinematics.data, self.geometry_model, self.geometry_data
         )
-        pin.computeDistances(self.geometry_model, self.geometry_data)
+        closest = pin.computeDistances(self.geometry_model, self.geometry_data)
         results = self.geometry_data.distanceResults
+        self.min_distance = float(results[closest].min_distance)
+        if self.min_distance >= self.cutoff:  # the common case: read one result, not all of them
+            self.pairs = np.zeros(0, dtype=int)
+            return empty_state(1, self._nv)
         distances = np.array([r.min_distance for r in results])
-        self.min_distance = float(distances.min())
         active = np.flatnonzero(distances < self.cutoff)
         self.pairs = active
         if active.size == 0:

@@ -148,3 +148,20 @@ def test_link_pair_distance_jacobian(any_robot, seed):
         positive = s.x[:, 0] > 1e-3
         assert np.median(err[positive]) < 1e-6
         assert np.mean(err[positive] < 1e-4) > 0.9
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_link_pair_cutoff_keeps_the_pairs_within_it(any_robot, seed):
+    """With a cutoff, exactly the pairs closer than it are tasks, and the minimum is the same as without."""
+    q, v = random_state(any_robot, np.random.default_rng(seed))
+    kin = Kinematics(any_robot.model)
+    full = GeometryPairDistance(any_robot.collision_model, any_robot.self_collision_pairs)
+    full.bind(kin)
+    kin.compute(q, v)
+    x = full.compute(kin).x[:, 0].copy()
+    for cutoff in (x.min() - 1e-3, np.median(x)):
+        cut = GeometryPairDistance(any_robot.collision_model, any_robot.self_collision_pairs, cutoff=cutoff)
+        cut.bind(kin)
+        state = cut.compute(kin)
+        assert cut.min_distance == pytest.approx(full.min_distance, abs=1e-12)
+        np.testing.assert_allclose(np.sort(state.x[:, 0]), np.sort(x[x < cutoff]), atol=1e-12)
