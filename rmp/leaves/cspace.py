@@ -5,9 +5,12 @@ A posture in the null space of the other leaves.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from rmp.errors import ShapeError
+from rmp.kernels.jit import njit
 from rmp.leaves.base import Leaf
 from rmp.maps.joints import JointSpace
 
@@ -45,7 +48,27 @@ class CSpaceTarget(Leaf):
 
     def policy(self, x: np.ndarray, xd: np.ndarray):
         """Robust spring-damper toward the posture, isotropic metric."""
-        e = self.posture[None, :] - x
-        scale = np.maximum(1.0, np.linalg.norm(e, axis=1) / self.robust_position_term_thresh)
-        a = self.position_gain * e / scale[:, None] - self.damping_gain * xd
-        return a, np.broadcast_to(self.metric_scalar * np.eye(x.shape[1]), (1, x.shape[1], x.shape[1]))
+        return posture_policy(
+            self.posture,
+            x,
+            xd,
+            self.position_gain,
+            self.damping_gain,
+            self.metric_scalar,
+            self.robust_position_term_thresh,
+        )
+
+
+@njit
+def posture_policy(posture, x, xd, k_p, k_d, mu, threshold):
+    """:meth:`CSpaceTarget.policy` for ``x``, ``xd`` (1, n): ``a`` (1, n), ``M = mu I`` (1, n, n)."""
+    n = x.shape[1]
+    squared = 0.0
+    for i in range(n):
+        squared += (posture[i] - x[0, i]) ** 2
+    gain = k_p / max(1.0, math.sqrt(squared) / threshold)
+    a, M = np.empty((1, n)), np.zeros((1, n, n))
+    for i in range(n):
+        a[0, i] = gain * (posture[i] - x[0, i]) - k_d * xd[0, i]
+        M[0, i, i] = mu
+    return a, M

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from rmp.kernels.jit import njit
 from rmp.leaves.base import Leaf
 from rmp.maps.joints import JointSpace
 
@@ -42,8 +43,25 @@ class JointVelocityCap(Leaf):
 
     def policy(self, x: np.ndarray, xd: np.ndarray):
         """Excess-proportional brake with a diagonal barrier metric (see the class docstring)."""
-        excess = np.maximum(np.abs(xd[0]) - (self.v_cap - self.velocity_damping_region), 0.0)
-        g = np.minimum(excess / self.velocity_damping_region, 1.0)
-        a = -self.damping_gain * excess * np.sign(xd[0])
-        metric = self.metric_weight * g**2 / (1.0 - g + self.metric_exploder_eps)
-        return a[None], np.diag(metric)[None]
+        return cap_policy(
+            xd,
+            self.v_cap,
+            self.velocity_damping_region,
+            self.damping_gain,
+            self.metric_weight,
+            self.metric_exploder_eps,
+        )
+
+
+@njit
+def cap_policy(xd, v_cap, delta, k, w, eps):
+    """:meth:`JointVelocityCap.policy` for joint velocities ``xd`` (1, n): ``a`` (1, n), ``M`` (1, n, n)."""
+    n = xd.shape[1]
+    a, M = np.empty((1, n)), np.zeros((1, n, n))
+    for i in range(n):
+        v = xd[0, i]
+        excess = max(abs(v) - (v_cap[i] - delta), 0.0)
+        g = min(excess / delta, 1.0)
+        a[0, i] = -k * excess * (1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0))
+        M[0, i, i] = w * g * g / (1.0 - g + eps)
+    return a, M
