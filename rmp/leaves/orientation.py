@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from rmp.errors import InvalidGain, ShapeError
+from rmp.kernels.jit import njit
 from rmp.leaves.base import Leaf
 from rmp.maps.frame_axis import AXES, FrameAxes
 
@@ -56,9 +57,7 @@ class OrientationTarget(Leaf):
 
     def policy(self, x: np.ndarray, xd: np.ndarray):
         """Spring-damper on each axis direction with an isotropic metric."""
-        a = self.accel_p_gain * (self.goal - x) - self.accel_d_gain * xd
-        M = np.broadcast_to(self.metric_scalar * np.eye(3), (x.shape[0], 3, 3))
-        return a, M
+        return axis_policy(self.goal, x, xd, self.accel_p_gain, self.accel_d_gain, self.metric_scalar)
 
     def error_rad(self) -> float:
         """Largest angle between a driven axis and its goal at the last step [rad]."""
@@ -66,3 +65,15 @@ class OrientationTarget(Leaf):
             return float("nan")
         cosines = np.clip(np.einsum("pi,pi->p", self.last.task.x, self.goal), -1.0, 1.0)
         return float(np.arccos(cosines).max())
+
+
+@njit
+def axis_policy(goal, x, xd, k_p, k_d, mu):
+    """:meth:`OrientationTarget.policy` for axes ``x``, ``xd`` (A, 3): ``a`` (A, 3), ``M = mu I``."""
+    A = x.shape[0]
+    a, M = np.empty((A, 3)), np.zeros((A, 3, 3))
+    for i in range(A):
+        for j in range(3):
+            a[i, j] = k_p * (goal[i, j] - x[i, j]) - k_d * xd[i, j]
+            M[i, j, j] = mu
+    return a, M
