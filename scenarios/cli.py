@@ -62,6 +62,11 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exit_:  # argparse exits 2 on bad usage, 0 on --help
         return int(exit_.code or 0)
+    if args.command in ("run", "bench", "figure"):
+        from rmp.kernels.jit import COLD_CACHE
+
+        if COLD_CACHE:
+            print("compiling the control kernels (first use after an install or edit)", file=sys.stderr)
     return int(args.func(args))
 
 

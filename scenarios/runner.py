@@ -11,6 +11,9 @@ Every control period ``dt`` (``control_dt_s``):
 
 The loop ends at ``duration_s`` or as soon as the last target is reached and held. Ctrl-C stops it cleanly:
 :func:`run_scenario` returns what ran, with ``interrupted=True``.
+
+Before the loop, one step of a throwaway copy of the flow compiles the core's kernels if this is their first
+use (see :mod:`rmp.kernels`), so that compilation never counts in the step times or the real-time factor.
 """
 
 from __future__ import annotations
@@ -117,6 +120,14 @@ def _dominant(flow, q, v) -> str | None:
     return dominant if isinstance(dominant, str) or dominant is None else str(dominant)
 
 
+def _warm_up(scenario: Scenario, resolver: str | None, seed: int, setup: Setup) -> None:
+    """Step a fresh copy of the flow once at the start: compiles kernels on first use, no side effect."""
+    try:
+        build_flow(scenario, resolver=resolver, seed=seed).flow.step(setup.q0, np.zeros(setup.robot.nv))
+    except RmpError:
+        pass  # the real loop reports it
+
+
 def run_scenario(
     scenario: Scenario,
     *,
@@ -145,8 +156,9 @@ def run_scenario(
     from scenarios.sim import Simulator, control_steps
 
     seed = scenario.seed if seed is None else int(seed)
-    np.random.seed(seed)
     setup = setup or build_flow(scenario, resolver=resolver, seed=seed)
+    _warm_up(scenario, resolver, seed, setup)
+    np.random.seed(seed)
     robot, flow, goals = setup.robot, setup.flow, setup.goals
     duration_s = scenario.duration_s if duration is None else float(duration)
     sim = Simulator(

@@ -19,16 +19,17 @@ import numba
 PACKAGE = Path(__file__).resolve().parents[1]
 
 
-def _source_hash() -> str:
+def source_hash(package: Path = PACKAGE) -> str:
+    """A short hash of the names and contents of every ``.py`` file under ``package``."""
     digest = hashlib.sha1()
-    for path in sorted(PACKAGE.rglob("*.py")):
-        digest.update(path.relative_to(PACKAGE).as_posix().encode())
+    for path in sorted(package.rglob("*.py")):
+        digest.update(path.relative_to(package).as_posix().encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
 
 
 def _cache_dir() -> Path:
-    name = f"numba-{_source_hash()}"
+    name = f"numba-{source_hash()}"
     for root in (PACKAGE / "__pycache__", Path(tempfile.gettempdir()) / "rmp-centroids-cache"):
         try:
             root.mkdir(parents=True, exist_ok=True)
@@ -45,6 +46,10 @@ def _cache_dir() -> Path:
 
 if not os.environ.get("NUMBA_CACHE_DIR"):
     numba.config.CACHE_DIR = str(_cache_dir())
+
+#: No compiled code was cached for these sources when the process started: the first step of a flow will
+#: compile the kernels it uses (about 15 s for the whole set on one core).
+COLD_CACHE = not Path(numba.config.CACHE_DIR).exists()
 
 #: ``@njit``: compiled on first call, machine code cached on disk, strict IEEE arithmetic (no fastmath), so
 #: results are reproducible bit for bit and finite differences stay meaningful. Division by zero gives

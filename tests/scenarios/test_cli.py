@@ -77,7 +77,7 @@ def test_ctrl_c_writes_what_ran_and_exits_130(short, tmp_path, monkeypatch, caps
 
     def interrupted_step(self, q, v):
         calls["n"] += 1
-        if calls["n"] > 25:
+        if calls["n"] > 26:  # the runner's warm-up step, then 25 control steps
             raise KeyboardInterrupt
         return original(self, q, v)
 

@@ -1,4 +1,4 @@
-"""The compiled primitive distances against coal, and their gradients and curvatures against finite differences."""
+"""The compiled primitive distances against coal; their gradients and curvatures against finite differences."""
 
 from __future__ import annotations
 
@@ -54,7 +54,8 @@ def test_signed_distance_matches_coal_outside(kind):
 def test_inside_distances_are_negative_depths():
     """Sphere: ``|w| - R``; box: the largest ``|l_i| - h_i``; a point at the centre is deepest."""
     box, sphere = PRIMITIVES["box"], PRIMITIVES["sphere"]
-    phi = ObstacleSet([sphere, box]).distances(np.array([sphere.center, box.center + ROTATION @ [0.05, 0, 0]]))
+    points = np.array([sphere.center, box.center + ROTATION @ [0.05, 0, 0]])
+    phi = ObstacleSet([sphere, box]).distances(points)
     assert phi[0, 0] == pytest.approx(-0.15)
     assert phi[1, 1] == pytest.approx(max(0.05 - 0.1, -0.2, -0.15))
 
