@@ -1,4 +1,4 @@
-"""The compiled primitive distances against coal; their gradients and curvatures against finite differences."""
+"""Compiled primitive distances against coal; their gradients and curvatures against finite differences."""
 
 from __future__ import annotations
 
@@ -78,8 +78,6 @@ def test_gradient_and_curvature_match_finite_differences(kind, seed):
         fd = (obstacles.distances(points + step)[:, 0] - obstacles.distances(points - step)[:, 0]) / (2 * h)
         np.testing.assert_allclose(n[:, k], fd, atol=1e-6)
     second = (
-        obstacles.distances(points + h * r)[:, 0]
-        - 2 * phi
-        + obstacles.distances(points - h * r)[:, 0]
+        obstacles.distances(points + h * r)[:, 0] - 2 * phi + obstacles.distances(points - h * r)[:, 0]
     ) / h**2
     np.testing.assert_allclose(quad, second, atol=2e-3, rtol=1e-3)
