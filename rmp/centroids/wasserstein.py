@@ -26,10 +26,15 @@ resolve of the leaves' sample means.
 
 Exact optimal transport, by sizes (``g = gcd(K, K_i)``, ``L = lcm(K, K_i)``):
 
-- ``K_i == K``: ``scipy.optimize.linear_sum_assignment`` (an optimal plan is a permutation, Birkhoff).
+- ``K_i == K``: an optimal plan is a permutation (Birkhoff), found by the compiled exact assignment solver
+  of :mod:`rmp.centroids.assignment`, warm-started within a descent from the duals of the previous plan of
+  the same leaf. When two rows or two columns of the costs are equal (coinciding support points, repeated
+  samples) several permutations are exactly optimal, and ``scipy.optimize.linear_sum_assignment`` breaks
+  the tie, so that results do not depend on the solver.
 - ``L <= REPLICATE_MAX`` (covers ``K_i`` a divisor or a small multiple of ``K``): each support point is
   split into ``L/K`` and each sample into ``L/K_i`` atoms of mass ``1/L``; the assignment of the ``L x L``
-  replicated costs, summed back, is an optimal plan of the original problem.
+  replicated costs (``scipy.optimize.linear_sum_assignment``; the replicas tie), summed back, is an optimal
+  plan of the original problem.
 - otherwise: the transport linear program on ``K K_i`` variables with integer marginals ``K_i/g`` (rows) and
   ``K/g`` (columns), solved by HiGHS (``scipy.optimize.linprog``); its vertex solution is integral and is
   rounded to exact counts.
@@ -40,10 +45,15 @@ same constant, so ``-x_k^T (J_i^T M_i y_ij)`` alone decides the plan (one ``K x 
 ``J_i^T M_i Y_i^T`` precomputed). ``A`` is factored once per call (Cholesky) and the resolve maps
 ``A^-1 w_i J_i^T M_i`` are applied to the samples up front, so a support step is a gather and a sum. Objective
 values are sums of squares of residuals whitened by a factor ``R_i^T R_i = M_i``, hence never negative.
+The gathers and elementwise updates of the descent are small compiled loops doing numpy's arithmetic (so the
+results are the same bit for bit); the matrix products stay numpy's. :func:`barycenter_trusted` is the entry
+point without input validation for a caller that builds consistent inputs (the resolver, every control step).
 """
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import math
 from collections.abc import Callable, Sequence
 from typing import NamedTuple
@@ -55,7 +65,9 @@ from scipy.linalg.lapack import dpotrf as _dpotrf
 from scipy.linalg.lapack import dpotrs as _dpotrs
 from scipy.optimize import linear_sum_assignment, linprog
 
+from rmp.centroids.assignment import assignment_kernel
 from rmp.errors import InvalidGain, NonFiniteError, RmpError, ShapeError, SingularError
+from rmp.kernels.jit import njit
 
 #: Largest replicated size ``lcm(K, K_i)`` solved as an assignment; larger mismatched sizes use the LP.
 REPLICATE_MAX = 512
@@ -136,8 +148,8 @@ class _Transport:
 
         """
         if self.path == "assignment":
-            return linear_sum_assignment(C)[1], None
-        if self.path == "replicated":
+            return _assign(C)[0], None
+        if self.path == "replicated":  # the tiled costs repeat: scipy decides between the tied permutations
             cols = linear_sum_assignment(np.tile(C, (self.a, self.b)))[1] % self.Ki
             if self.a == 1:
                 return cols, None
@@ -156,6 +168,33 @@ class _Transport:
             and np.array_equal(Q.sum(axis=0), np.full(self.Ki, float(self.b)))
         )
         return None, (Q if exact else np.maximum(P, 0.0))
+
+
+@functools.lru_cache(maxsize=64)
+def _cached_transport(K: int, Ki: int, replicate_max: int) -> _Transport:
+    return _Transport(K, Ki)
+
+
+def _transport(K: int, Ki: int) -> _Transport:
+    """The (immutable) transport solver for sizes ``K, Ki``, built once per sizes and ``REPLICATE_MAX``."""
+    return _cached_transport(K, Ki, REPLICATE_MAX)
+
+
+def _assign(C: np.ndarray, duals: np.ndarray | None = None, warm: bool = False) -> tuple[np.ndarray, bool]:
+    """Optimal permutation ``s`` (``s[k]`` per row) of the square costs ``C``, and whether ``duals`` is set.
+
+    The compiled solver of :mod:`rmp.centroids.assignment`, started also from ``duals`` when ``warm`` (the
+    column duals of the previous solve with the same samples) and leaving its final duals there. When rows or
+    columns of ``C`` repeat (coinciding support points, repeated samples) several permutations tie exactly,
+    and scipy breaks the tie, so that results do not depend on which exact solver ran.
+    """
+    s = np.empty(C.shape[0], dtype=np.int64)
+    status = assignment_kernel(C, s, np.empty(C.shape[0]) if duals is None else duals, warm, True)
+    if status > 0:
+        return linear_sum_assignment(C)[1], False
+    if status < 0:
+        raise NonFiniteError("the barycenter overflowed (non-finite transport costs; inputs too large)")
+    return s, duals is not None
 
 
 def _as_array(value, what: str, ndim: int) -> np.ndarray:
@@ -197,6 +236,46 @@ def _metric_factors(M: np.ndarray) -> np.ndarray:
     return np.sqrt(np.clip(lam, 0.0, None))[:, :, None] * V.transpose(0, 2, 1)
 
 
+def _pad(J: list[np.ndarray], M: list[np.ndarray], n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Maps and metrics stacked to the largest task dimension ``mm``: ``(L, mm, n)`` and ``(L, mm, mm)``.
+
+    Map rows below ``m_i`` are zero, metrics are ``blockdiag(M_i, I)``.
+    """
+    count = len(J)
+    mm = max(Ji.shape[0] for Ji in J)
+    Jp = np.zeros((count, mm, n))
+    Mp = np.zeros((count, mm, mm))
+    Mp.reshape(count, mm * mm)[:, :: mm + 1] = 1.0
+    for i in range(count):
+        m = J[i].shape[0]
+        Jp[i, :m] = J[i]
+        Mp[i, :m, :m] = M[i]
+    return Jp, Mp
+
+
+def _check_symmetric(Mp: np.ndarray, Mt: np.ndarray) -> None:
+    """Raise unless every stacked metric is finite and symmetric to ``METRIC_RTOL`` (``Mt`` its transpose)."""
+    asym = np.abs(Mp - Mt).max(axis=(1, 2))
+    bad = ~(asym <= METRIC_RTOL * np.maximum(np.abs(Mp).max(axis=(1, 2)), 1.0))  # also catches NaN, inf
+    if bad.any():
+        i = int(np.argmax(bad))
+        if not np.isfinite(Mp[i]).all():
+            raise NonFiniteError(f"metrics[{i}] (M_i) contains NaN or infinity")
+        raise InvalidGain(f"metrics[{i}] must be symmetric, max |M - M^T| = {asym[i]:.3g}")
+
+
+@njit
+def _symmetrized(M: np.ndarray, out: np.ndarray) -> bool:
+    """``out = 0.5 (M + M^T)`` per stacked matrix (numpy's arithmetic); whether ``M`` is exactly symmetric."""
+    symmetric = True
+    for i in range(M.shape[0]):
+        for r in range(M.shape[1]):
+            for c in range(M.shape[2]):
+                out[i, r, c] = 0.5 * (M[i, r, c] + M[i, c, r])
+                symmetric = symmetric and M[i, r, c] == M[i, c, r]
+    return symmetric
+
+
 def _validate(samples, maps, metrics, weights, offsets) -> _Leaves:
     """Check list lengths, shapes, metrics (symmetric, PSD) and weights; stack and factor the metrics.
 
@@ -213,11 +292,7 @@ def _validate(samples, maps, metrics, weights, offsets) -> _Leaves:
     n = J[0].shape[1]
     if n < 1:
         raise ShapeError("maps[0] (J_i, m_i x n)", "(m_i, n) with n >= 1", J[0].shape)
-    mm = max(Ji.shape[0] for Ji in J)
-    Jp = np.zeros((count, mm, n))
-    Mp = np.tile(np.eye(mm), (count, 1, 1))
-    Cp = np.zeros((count, mm))
-    Y = []
+    Y, M = [], []
     for i in range(count):
         m = J[i].shape[0]
         if J[i].shape[1] != n or m < 1:
@@ -225,20 +300,14 @@ def _validate(samples, maps, metrics, weights, offsets) -> _Leaves:
         y = _as_array(samples[i], f"samples[{i}] (K_i x m_i; K_i = 1 for a Dirac)", 2)
         if y.shape[0] < 1 or y.shape[1] != m:
             raise ShapeError(f"samples[{i}] (K_i x m_i; K_i = 1 for a Dirac)", f"(K_i >= 1, {m})", y.shape)
-        M = _as_array(metrics[i], f"metrics[{i}] (M_i)", 2)
-        if M.shape != (m, m):
-            raise ShapeError(f"metrics[{i}] (M_i)", (m, m), M.shape)
+        Mi = _as_array(metrics[i], f"metrics[{i}] (M_i)", 2)
+        if Mi.shape != (m, m):
+            raise ShapeError(f"metrics[{i}] (M_i)", (m, m), Mi.shape)
         Y.append(y)
-        Jp[i, :m] = J[i]
-        Mp[i, :m, :m] = M
+        M.append(Mi)
+    Jp, Mp = _pad(J, M, n)
     Mt = Mp.transpose(0, 2, 1)
-    asym = np.abs(Mp - Mt).max(axis=(1, 2))
-    bad = ~(asym <= METRIC_RTOL * np.maximum(np.abs(Mp).max(axis=(1, 2)), 1.0))  # also catches NaN, inf
-    if bad.any():
-        i = int(np.argmax(bad))
-        if not np.isfinite(Mp[i]).all():
-            raise NonFiniteError(f"metrics[{i}] (M_i) contains NaN or infinity")
-        raise InvalidGain(f"metrics[{i}] must be symmetric, max |M - M^T| = {asym[i]:.3g}")
+    _check_symmetric(Mp, Mt)
     Rp = _metric_factors(0.5 * (Mp + Mt))
     if weights is None:
         w = np.ones(count)
@@ -250,6 +319,7 @@ def _validate(samples, maps, metrics, weights, offsets) -> _Leaves:
             raise NonFiniteError("weights contain NaN or infinity")
         if np.any(w < 0.0):
             raise InvalidGain(f"weights must be >= 0, got {w.tolist()}")
+    Cp = np.zeros((count, Mp.shape[1]))
     if offsets is None:
         c = [Cp[i, : Ji.shape[0]] for i, Ji in enumerate(J)]
     else:
@@ -264,6 +334,27 @@ def _validate(samples, maps, metrics, weights, offsets) -> _Leaves:
             Cp[i, : ci.shape[0]] = ci
             c.append(ci)
     R = [Rp[i, :, : Ji.shape[0]] for i, Ji in enumerate(J)]
+    return _Leaves(Y, J, R, w, c, n, Jp, Rp, Cp)
+
+
+def _stack_trusted(Y, J, M, w, c) -> _Leaves:
+    """:func:`_validate` for inputs of consistent shapes and finite values (float arrays, ``w >= 0``).
+
+    The same arrays, bit for bit; only the metrics are still checked: an exactly symmetric stack passes at
+    once, anything else goes through the tolerance check (and the factorization checks semi-definiteness).
+    """
+    count, n = len(J), J[0].shape[1]
+    Jp, Mp = _pad(J, M, n)
+    Ms = np.empty_like(Mp)
+    if not _symmetrized(Mp, Ms):
+        _check_symmetric(Mp, Mp.transpose(0, 2, 1))
+    Rp = _metric_factors(Ms)
+    Cp = np.zeros((count, Mp.shape[1]))
+    R = []
+    for i in range(count):
+        m = J[i].shape[0]
+        Cp[i, :m] = c[i]
+        R.append(Rp[i, :, :m])
     return _Leaves(Y, J, R, w, c, n, Jp, Rp, Cp)
 
 
@@ -284,15 +375,69 @@ def _check_ridge(ridge: float) -> float:
     return ridge
 
 
+@njit
+def _gather_rows(X: np.ndarray, Y: np.ndarray, s: np.ndarray, shift: np.ndarray) -> None:
+    """``X[k] = Y[s[k]] + shift`` (the first term of a support update), elementwise like numpy."""
+    K, n = X.shape
+    for k in range(K):
+        for t in range(n):
+            X[k, t] = Y[s[k], t] + shift[t]
+
+
+@njit
+def _add_rows(X: np.ndarray, Y: np.ndarray, s: np.ndarray) -> None:
+    """``X[k] += Y[s[k]]``."""
+    K, n = X.shape
+    for k in range(K):
+        for t in range(n):
+            X[k, t] += Y[s[k], t]
+
+
+@njit
+def _shift_rows(E: np.ndarray, off: np.ndarray) -> None:
+    """``E[k] += off``."""
+    K, r = E.shape
+    for k in range(K):
+        for t in range(r):
+            E[k, t] += off[t]
+
+
+@njit
+def _subtract_rows(E: np.ndarray, Y: np.ndarray, s: np.ndarray, start: int) -> None:
+    """``E[k, start : start + mm] -= Y[s[k]]`` with ``mm`` the width of ``Y``."""
+    K = E.shape[0]
+    mm = Y.shape[1]
+    for k in range(K):
+        for t in range(mm):
+            E[k, start + t] -= Y[s[k], t]
+
+
+@njit
+def _same_rows(a: np.ndarray, b: np.ndarray) -> bool:
+    for k in range(a.shape[0]):
+        if a[k] != b[k]:
+            return False
+    return True
+
+
 class _Stochastic:
     """Per stochastic leaf: everything the descent needs, computed once per call."""
 
-    __slots__ = ("index", "Ki", "ot", "P_neg", "YG", "YR", "cols")
+    __slots__ = ("index", "Ki", "ot", "P_neg", "YG", "YR", "cols", "duals", "warm")
 
     def __init__(self, index, Ki, ot, P_neg, YR, cols):
         self.index, self.Ki, self.ot = index, Ki, ot
         self.P_neg, self.YR, self.cols = P_neg, YR, cols
         self.YG = None
+        self.duals = np.empty(Ki) if ot.path == "assignment" else None
+        self.warm = False
+
+    def plan(self, X: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """Optimal plan for the support ``X`` (as :meth:`_Transport.solve`), warm-started across calls."""
+        if self.duals is None:
+            return self.ot.solve(X @ self.P_neg)
+        s, self.warm = _assign(X @ self.P_neg, self.duals, self.warm)
+        return s, None
 
 
 class _Problem:
@@ -305,12 +450,12 @@ class _Problem:
     and the per-sample resolve terms ``YG_i = (A^-1 JR_i) (sqrt(w_i) R_i y_ij)``.
     """
 
-    def __init__(self, leaves: _Leaves, K: int, ridge: float):
+    def __init__(self, leaves: _Leaves, K: int, ridge: float, trusted: bool = False):
         n, count = leaves.n, len(leaves.samples)
         mm = leaves.factors_padded.shape[1]
         self.K, self.n, self.count = K, n, count
         self.stochastic: list[_Stochastic] = []
-        with np.errstate(invalid="ignore", over="ignore"):  # non-finite input is reported below
+        with contextlib.nullcontext() if trusted else np.errstate(invalid="ignore", over="ignore"):
             targets = np.zeros((count, mm))  # Dirac targets, zero for stochastic leaves
             for i, y in enumerate(leaves.samples):
                 if y.shape[0] == 1:
@@ -326,24 +471,25 @@ class _Problem:
                 YRu = y @ leaves.factors[i].T  # (K_i, mm)
                 # (n, K_i), unweighted: a leaf with w_i = 0 still gets a meaningful plan
                 P_neg = -(RJ[i].T @ YRu.T)
-                ot = _Transport(K, y.shape[0])
+                ot = _transport(K, y.shape[0])
                 self.stochastic.append(
                     _Stochastic(i, y.shape[0], ot, P_neg, sw[i] * YRu, slice(i * mm, (i + 1) * mm))
                 )
             if ridge > 0.0:
                 JR = np.hstack([JR, math.sqrt(ridge) * np.eye(n)])
                 off = np.concatenate([off, np.zeros(n)])
-        if not (
-            np.isfinite(JR).all()
-            and np.isfinite(off).all()
-            and all(np.isfinite(s.YR).all() for s in self.stochastic)
-        ):
+        # trusted (finite) inputs: an overflow of the whitened terms still ends in a typed error, below (A) or
+        # in the descent (non-finite support or costs)
+        if not (trusted or self._finite(JR, off)):
             _check_finite(leaves)
             raise NonFiniteError("the whitened leaf terms overflow (inputs too large)")
         A = JR @ JR.T
         L, info = _dpotrf(A, lower=1)
         rcond = _dpocon(L, np.abs(A).sum(axis=0).max(), uplo="L")[0] if info == 0 else 0.0
         if not rcond > SINGULAR_RTOL:
+            if not self._finite(JR, off):
+                _check_finite(leaves)
+                raise NonFiniteError("the whitened leaf terms overflow (inputs too large)")
             lam = np.linalg.eigvalsh(A)
             rank = int(np.sum(lam > SINGULAR_RTOL * max(lam[-1], 0.0))) if lam[-1] > 0.0 else 0
             raise SingularError(
@@ -358,13 +504,28 @@ class _Problem:
             leaf.YG = leaf.YR @ G[:, leaf.cols].T  # (K_i, n): A^-1 w_i J_i^T M_i y_ij
         self.JR, self.off = JR, off
 
+    def _finite(self, JR: np.ndarray, off: np.ndarray) -> bool:
+        return bool(
+            np.isfinite(JR).all()
+            and np.isfinite(off).all()
+            and all(np.isfinite(s.YR).all() for s in self.stochastic)
+        )
+
     def plans(self, X: np.ndarray) -> list[tuple[np.ndarray | None, np.ndarray | None]]:
-        return [leaf.ot.solve(X @ leaf.P_neg) for leaf in self.stochastic]
+        return [leaf.plan(X) for leaf in self.stochastic]
 
     def update(self, plans) -> np.ndarray:
+        """The support step: ``X = x0 + sum_i`` (matched resolve terms), summed in leaf order."""
         X = None
         for leaf, (s, Q) in zip(self.stochastic, plans, strict=True):
-            term = leaf.YG[s] if s is not None else (Q @ leaf.YG) / leaf.ot.a  # a fresh (K, n) array
+            if s is not None:  # compiled gathers, the same additions as the numpy expression below
+                if X is None:
+                    X = np.empty((self.K, self.n))
+                    _gather_rows(X, leaf.YG, s, self.x0)
+                else:
+                    _add_rows(X, leaf.YG, s)
+                continue
+            term = (Q @ leaf.YG) / leaf.ot.a  # a fresh (K, n) array
             if X is None:
                 X = term
                 X += self.x0
@@ -373,12 +534,13 @@ class _Problem:
         return X if X is not None else np.broadcast_to(self.x0, (self.K, self.n)).copy()
 
     def objective(self, X: np.ndarray, plans) -> float:
+        """``F`` of support ``X`` with the given plans (module docstring)."""
         E = X @ self.JR
-        E += self.off
+        _shift_rows(E, self.off)
         spread = 0.0
         for leaf, (s, Q) in zip(self.stochastic, plans, strict=True):
             if s is not None:
-                E[:, leaf.cols] -= leaf.YR[s]
+                _subtract_rows(E, leaf.YR, s, leaf.cols.start)
                 continue
             ybar = (Q @ leaf.YR) / leaf.ot.a
             E[:, leaf.cols] -= ybar
@@ -407,7 +569,7 @@ class _Problem:
 def _same_plans(p, q) -> bool:
     for (s1, Q1), (s2, Q2) in zip(p, q, strict=True):
         if s1 is not None and s2 is not None:
-            if not np.array_equal(s1, s2):
+            if not _same_rows(s1, s2):
                 return False
         elif Q1 is None or Q2 is None or not np.array_equal(Q1, Q2):
             return False
@@ -505,20 +667,64 @@ def wasserstein_barycenter(
             raise ShapeError("init (starting support)", (K, leaves.n), init.shape)
         if not np.isfinite(init).all():
             raise NonFiniteError("init (starting support) contains NaN or infinity")
-    generator = np.random.default_rng(rng)
+    return _run(problem, init, np.random.default_rng(rng), int(restarts), int(max_iter), callback)
+
+
+def barycenter_trusted(
+    samples: list[np.ndarray],
+    maps: list[np.ndarray],
+    metrics: list[np.ndarray],
+    weights: np.ndarray,
+    offsets: list[np.ndarray],
+    n_support: int,
+    rng: np.random.Generator,
+    restarts: int = 1,
+    max_iter: int = 50,
+    init: np.ndarray | None = None,
+) -> tuple[np.ndarray, BarycenterInfo]:
+    """:func:`wasserstein_barycenter` (``ridge = 0``, no callback) for inputs its caller guarantees.
+
+    For a caller that builds the inputs itself, like :class:`rmp.resolvers.Wasserstein` at every control
+    step: the shape, type and finiteness checks of the public function are skipped, the results are the
+    same bit for bit. The metrics are still checked (symmetric, semi-definite) and a singular ``A`` still
+    raises :class:`~rmp.errors.SingularError`.
+
+    Args:
+        samples: Per leaf a float array ``(K_i, m_i)``, finite.
+        maps: Per leaf a float array ``(m_i, n)``, finite, the same ``n`` for all.
+        metrics: Per leaf a float array ``(m_i, m_i)``, finite.
+        weights: Float array ``(L,)``, finite, ``>= 0``.
+        offsets: Per leaf a float array ``(m_i,)``, finite.
+        n_support: Number ``K >= 1`` of support points.
+        rng: The generator of the initializations.
+        restarts: ``>= 1`` descents.
+        max_iter: ``>= 0`` support updates per descent.
+        init: ``None`` or a finite float array ``(K, n)``, the start of the first restart.
+
+    Returns:
+        ``(support, info)`` as :func:`wasserstein_barycenter`.
+
+    """
+    problem = _Problem(_stack_trusted(samples, maps, metrics, weights, offsets), n_support, 0.0, True)
+    return _run(problem, init, rng, restarts, max_iter, None)
+
+
+def _run(problem: _Problem, init, generator: np.random.Generator, restarts: int, max_iter: int, callback):
+    """The restarts of the descent on a prepared problem; keeps the lowest objective."""
+    K, n = problem.K, problem.n
     if not problem.stochastic:
-        X = np.broadcast_to(problem.x0, (K, leaves.n)).copy()
+        X = np.broadcast_to(problem.x0, (K, n)).copy()
         F = problem.objective(X, [])
         if callback is not None:
             callback(0, X.copy(), F)
         return X, BarycenterInfo(F, 0, True, (F,), problem.assignments([]), 0)
     best = None
-    for restart in range(int(restarts)):
+    for restart in range(restarts):
         if restart == 0 and init is not None:
             X0 = init.copy()
         else:
             X0 = problem.update(problem.random_plans(generator))
-        result = _descend(problem, X0, int(max_iter), callback)
+        result = _descend(problem, X0, max_iter, callback)
         if best is None or result[2] < best[0][2]:
             best = (result, restart)
     (X, plans, F, it, converged, history), restart = best
@@ -572,7 +778,7 @@ def barycenter_objective(
         if Yi.shape[0] == 1:
             total += wi * float(C[:, 0].mean())
             continue
-        ot = _Transport(K, Yi.shape[0])
+        ot = _transport(K, Yi.shape[0])
         s, Q = ot.solve(C)
         value = float(C[np.arange(K), s].mean()) if s is not None else float(np.sum(Q * C)) / (ot.a * K)
         total += wi * value

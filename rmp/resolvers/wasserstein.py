@@ -2,16 +2,25 @@
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 
 from rmp.algebra import regularized_solve
-from rmp.centroids.wasserstein import BarycenterInfo, wasserstein_barycenter
+from rmp.centroids.wasserstein import BarycenterInfo, barycenter_trusted
 from rmp.errors import InvalidGain, NonFiniteError, SingularError
 from rmp.resolvers.base import Problem
 
 OUTPUTS = ("mode", "sample", "mean")
+
+
+@functools.lru_cache(maxsize=8)
+def _identity(n: int) -> np.ndarray:
+    """A read-only ``n x n`` identity (the map of the aggregate Dirac leaf), built once per size."""
+    eye = np.eye(n)
+    eye.flags.writeable = False
+    return eye
 
 
 class Wasserstein:
@@ -117,27 +126,28 @@ class Wasserstein:
             weights.append(w)
             offsets.append(c)
         A_D = 0.5 * (A_D + A_D.T)
-        A_D.flat[:: n + 1] += self.ridge
+        A_D.reshape(n * n)[:: n + 1] += self.ridge  # the diagonal (A_D is a fresh contiguous array)
         try:
             L = np.linalg.cholesky(A_D)
         except np.linalg.LinAlgError as error:
             raise SingularError("the deterministic leaves' metric is singular; add a Damping leaf") from error
         y_D = np.linalg.solve(L.T, np.linalg.solve(L, f_D))
         samples.append(y_D[None])
-        maps.append(np.eye(n))
+        maps.append(_identity(n))
         metrics.append(A_D)
         weights.append(1.0)
         offsets.append(np.zeros(n))
-        signature = tuple(i for i, _ in stochastic)
+        signature = tuple([i for i, _ in stochastic])
         init = self.support if signature == self._signature else None
-        support, info = wasserstein_barycenter(
+        # every input is built here with consistent shapes from finite leaf terms: skip the public checks
+        support, info = barycenter_trusted(
             samples,
             maps,
             metrics,
-            weights=weights,
-            offsets=offsets,
-            n_support=self.n_samples,
-            rng=self.rng,
+            np.array(weights),
+            offsets,
+            self.n_samples,
+            self.rng,
             restarts=self.restarts,
             max_iter=self.max_iter,
             init=init,

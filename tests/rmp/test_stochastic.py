@@ -167,3 +167,45 @@ def test_sampled_resolver_draws_one_sample_per_stochastic_leaf(panda):
     assert commands.std(axis=0).max() > 0  # noisy
     # the average command approaches the deterministic one (the map from sample to command is affine)
     np.testing.assert_allclose(commands.mean(axis=0), mean.step(q, v), rtol=0.2, atol=2.0)
+
+
+def test_wasserstein_resolver_fast_path_equals_the_public_barycenter(panda, monkeypatch):
+    """The resolver calls the unchecked barycenter entry; the public, validating one gives the same bits."""
+    import rmp.resolvers.wasserstein as module
+    from rmp.centroids import wasserstein_barycenter
+
+    def run(seed):
+        leaves = [
+            rmp.leaves.Noisy(rmp.leaves.Target(panda.ee_frame, [0.5, 0.2, 0.4]), 1.0),
+            rmp.leaves.Noisy(rmp.leaves.Target("panda_link6", [0.4, 0.1, 0.5], max_metric_scalar=100.0), 1.0),
+            rmp.leaves.Detour(panda.ee_frame, BEHIND, [WALL], seed=seed),
+            rmp.leaves.JointLimits(),
+            rmp.leaves.Damping(),
+        ]
+        flow = rmp.Flow(panda, resolver=rmp.Wasserstein(n_samples=16, seed=seed), leaves=leaves)
+        rng = np.random.default_rng(seed)
+        return np.array(
+            [
+                flow.step(panda.home + rng.uniform(-0.3, 0.3, panda.nv), rng.uniform(-0.5, 0.5, panda.nv))
+                for _ in range(40)
+            ]
+        )
+
+    fast = run(3)
+
+    def public(samples, maps, metrics, weights, offsets, n_support, rng, restarts=1, max_iter=50, init=None):
+        return wasserstein_barycenter(
+            samples,
+            maps,
+            metrics,
+            weights=weights,
+            offsets=offsets,
+            n_support=n_support,
+            rng=rng,
+            restarts=restarts,
+            max_iter=max_iter,
+            init=init,
+        )
+
+    monkeypatch.setattr(module, "barycenter_trusted", public)
+    np.testing.assert_array_equal(run(3), fast)

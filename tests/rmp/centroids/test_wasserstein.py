@@ -19,7 +19,13 @@ from hypothesis import strategies as st
 from scipy.optimize import linprog
 
 import rmp.centroids.wasserstein as wasserstein
-from rmp.centroids.wasserstein import BarycenterInfo, barycenter_objective, wasserstein_barycenter
+from rmp.centroids.assignment import assignment_kernel, has_repeated_lines, linear_assignment
+from rmp.centroids.wasserstein import (
+    BarycenterInfo,
+    barycenter_objective,
+    barycenter_trusted,
+    wasserstein_barycenter,
+)
 from rmp.errors import InvalidGain, NonFiniteError, ShapeError, SingularError
 
 # ----------------------------------------------------------------------------------------------------
@@ -676,3 +682,213 @@ def test_singular_error_message_is_helpful():
     problem["maps"] = [np.array([[1.0, 0, 0]] * 3), np.array([[0, 1.0, 0]] * 3)]  # joint 2 is free
     with pytest.raises(SingularError, match=r"rank 2 < n = 3.*ridge > 0"):
         wasserstein_barycenter(**problem, n_support=4)
+
+
+# ----------------------------------------------------------------------------------------------------
+# the compiled assignment solver (rmp.centroids.assignment) against scipy
+
+
+def cost_matrices(seed: int, count: int):
+    """Seeded square costs of the kinds the barycenter produces and generic ones: ``(kind, C)``."""
+    rng = np.random.default_rng(seed)
+    for t in range(count):
+        n = int(rng.integers(1, 70))
+        kind = ("uniform", "rank1", "rank1_noise", "rank3", "offset_rank3", "integer")[t % 6]
+        if kind == "uniform":
+            C = rng.random((n, n))
+        elif kind == "rank1":
+            C = np.outer(rng.normal(size=n), rng.normal(size=n))
+        elif kind == "rank1_noise":
+            C = np.outer(rng.normal(size=n), rng.normal(size=n)) + 1e-3 * rng.normal(size=(n, n))
+        elif kind == "rank3":  # -Z W^T, as the barycenter's costs
+            C = -rng.normal(size=(n, 3)) @ (rng.normal(size=(3, 3)) @ rng.normal(size=(3, n)))
+        elif kind == "offset_rank3":  # large row and column constants on top (as at a far target)
+            z, w = rng.normal(size=(n, 3)) + 40.0, rng.normal(size=(n, 3)) + 60.0
+            C = -1e3 * z @ w.T
+        else:  # many exact ties
+            C = rng.integers(0, 4, size=(n, n)).astype(float)
+        yield kind, np.ascontiguousarray(C)
+
+
+def assignment_cost(C, s) -> float:
+    return float(C[np.arange(len(C)), s].sum())
+
+
+def test_assignment_kernel_matches_scipy_on_thousands_of_matrices():
+    """Same optimal cost as scipy on every matrix, the same permutation wherever the optimum is unique."""
+    rng = np.random.default_rng(5)
+    compared = 0
+    for kind, C in cost_matrices(0, 3000):
+        n = len(C)
+        expected = scipy.optimize.linear_sum_assignment(C)[1]
+        best = assignment_cost(C, expected)
+        scale = max(np.abs(C).max(), 1.0) * n
+        # cold, warm from the duals of a perturbed copy, and warm from arbitrary duals: always optimal
+        duals = np.empty(n)
+        starts = [(np.empty(n), False)]
+        assert (
+            assignment_kernel(
+                C + 1e-3 * rng.normal(size=C.shape) * np.abs(C).max(),
+                np.empty(n, np.int64),
+                duals,
+                False,
+                False,
+            )
+            == 0
+        )
+        starts += [(duals, True), (rng.normal(size=n) * np.abs(C).max(), True)]
+        for start, warm in starts:
+            s = np.empty(n, dtype=np.int64)
+            assert assignment_kernel(C, s, start.copy(), warm, False) == 0
+            assert sorted(s.tolist()) == list(range(n)), kind
+            assert abs(assignment_cost(C, s) - best) <= 1e-12 * scale, (kind, n)
+            if kind != "integer":  # continuous costs: the optimum is unique (almost surely)
+                np.testing.assert_array_equal(s, expected)
+                compared += 1
+    assert compared > 7000
+
+
+def test_assignment_kernel_on_the_barycenter_costs_equals_scipy():
+    """The costs of real descents (near rank one, large constants), solved warm as in the descent."""
+    problem, K = make_problem(7, n=7, K=32, sizes=(32, 32, 1, 1), m=3)
+    problem["samples"][0] = problem["samples"][0] + 50.0  # far targets: large row and column constants
+    calls = []
+    original = wasserstein._assign
+
+    def spy(C, duals=None, warm=False):
+        calls.append((C.copy(), duals.copy() if duals is not None else None, warm))
+        return original(C, duals, warm)
+
+    wasserstein._assign = spy
+    try:
+        for seed in range(5):
+            wasserstein_barycenter(**problem, n_support=K, rng=seed, max_iter=6)
+    finally:
+        wasserstein._assign = original
+    assert any(warm for _, _, warm in calls) and len(calls) > 20
+    for C, duals, warm in calls:
+        s = np.empty(K, dtype=np.int64)
+        assert assignment_kernel(C, s, np.empty(K) if duals is None else duals, warm, True) == 0
+        np.testing.assert_array_equal(s, scipy.optimize.linear_sum_assignment(C)[1])
+
+
+def test_repeated_lines_are_detected_and_deferred_to_scipy():
+    rng = np.random.default_rng(3)
+    for n in (2, 3, 8, 33, 60):
+        C = rng.normal(size=(n, n))
+        assert not has_repeated_lines(C)
+        s = np.empty(n, dtype=np.int64)
+        assert assignment_kernel(C, s, np.empty(n), False, True) == 0
+        for axis in (0, 1):
+            D = C.copy()
+            i, j = rng.choice(n, size=2, replace=False)
+            if axis == 0:
+                D[i] = D[j]
+            else:
+                D[:, i] = D[:, j]
+            assert has_repeated_lines(D)
+            assert assignment_kernel(D, s, np.empty(n), False, True) == 1  # deferred
+            assert assignment_kernel(D, s, np.empty(n), False, False) == 0  # or solved: a tied optimum
+            expected = scipy.optimize.linear_sum_assignment(D)[1]
+            assert assignment_cost(D, s) == pytest.approx(assignment_cost(D, expected), abs=1e-12 * n)
+    D = np.zeros((4, 4))
+    D[0, 1] = 1.0  # rows 1..3 are equal and share their first entry with row 0
+    assert has_repeated_lines(D)
+    assert not has_repeated_lines(np.diag([1.0, 2.0, 3.0]))
+
+
+def test_tied_costs_in_the_barycenter_match_scipy_bit_for_bit():
+    """Coinciding support points and repeated samples tie exactly; the results are scipy's, bit for bit."""
+    problem, K = make_problem(17, n=4, K=12, sizes=(12, 12, 1), m=2)
+    problem["samples"][1][5] = problem["samples"][1][2]  # a repeated sample
+    init = np.repeat(np.random.default_rng(2).normal(size=(K // 2, 4)), 2, axis=0)  # support points in pairs
+    deferred = []
+    original = wasserstein.assignment_kernel
+
+    def spy(C, col4row, duals, warm, defer_ties):
+        status = original(C, col4row, duals, warm, defer_ties)
+        deferred.append(status == 1)
+        return status
+
+    def scipy_kernel(C, col4row, duals, warm, defer_ties):
+        col4row[:] = scipy.optimize.linear_sum_assignment(C)[1]
+        return 0
+
+    results = []
+    for kernel in (spy, scipy_kernel):
+        wasserstein.assignment_kernel = kernel
+        try:
+            results.append(wasserstein_barycenter(**problem, n_support=K, rng=1, max_iter=20, init=init))
+        finally:
+            wasserstein.assignment_kernel = original
+    assert any(deferred)
+    (a, info_a), (b, info_b) = results
+    np.testing.assert_array_equal(a, b)
+    assert info_a.objective_history == info_b.objective_history
+    for u, v in zip(info_a.assignments, info_b.assignments, strict=True):
+        np.testing.assert_array_equal(u, v)
+
+
+def test_linear_assignment_validates_its_input():
+    np.testing.assert_array_equal(linear_assignment([[0.0, 1.0], [1.0, 0.0]]), [0, 1])
+    np.testing.assert_array_equal(linear_assignment([[1.0, 0.0], [0.0, 1.0]]), [1, 0])
+    np.testing.assert_array_equal(linear_assignment([[3.0]]), [0])
+    for bad in (np.zeros((2, 3)), np.zeros(3), np.zeros((0, 0))):
+        with pytest.raises(ShapeError):
+            linear_assignment(bad)
+    for value in (np.nan, np.inf, -np.inf):
+        C = np.eye(5)
+        C[2, 3] = value
+        with pytest.raises(NonFiniteError):
+            linear_assignment(C)
+        assert assignment_kernel(C, np.empty(5, dtype=np.int64), np.empty(5), False, True) == -1
+    assert (
+        assignment_kernel(np.array([[np.nan]]), np.empty(1, dtype=np.int64), np.empty(1), False, True) == -1
+    )
+
+
+def test_huge_finite_costs_are_still_solved():
+    rng = np.random.default_rng(9)
+    C = rng.normal(size=(12, 12)) * 1e300  # power-iteration products overflow: zero starting duals
+    s = linear_assignment(C)
+    expected = scipy.optimize.linear_sum_assignment(C)[1]
+    np.testing.assert_array_equal(s, expected)
+
+
+# ----------------------------------------------------------------------------------------------------
+# the trusted entry point (the resolver's) equals the public function
+
+
+@pytest.mark.parametrize(
+    ("sizes", "K"),
+    [((16, 16, 1, 1), 16), ((8, 16, 1), 16), ((32, 16, 1), 16), ((12, 10, 1), 8), ((5, 1), 5)],
+)
+def test_trusted_barycenter_equals_the_public_one_bit_for_bit(sizes, K):
+    problem, _ = make_problem(101 + K, n=5, K=K, sizes=sizes, m=3)
+    init = np.random.default_rng(1).normal(size=(K, 5))
+    for start in (None, init):
+        a, ia = wasserstein_barycenter(**problem, n_support=K, rng=np.random.default_rng(4), init=start)
+        b, ib = barycenter_trusted(**problem, n_support=K, rng=np.random.default_rng(4), init=start)
+        np.testing.assert_array_equal(a, b)
+        assert ia.objective_history == ib.objective_history and ia.converged == ib.converged
+        for u, v in zip(ia.assignments, ib.assignments, strict=True):
+            np.testing.assert_array_equal(u, v)
+
+
+def test_trusted_barycenter_still_checks_metrics_and_singularity():
+    problem, K = make_problem(5, n=3, K=4, sizes=(4, 1), m=3)
+    problem["metrics"][0] = problem["metrics"][0] + np.triu(np.ones((3, 3)), 1)  # not symmetric
+    with pytest.raises(InvalidGain, match="symmetric"):
+        barycenter_trusted(**problem, n_support=K, rng=np.random.default_rng(0))
+    problem, K = make_problem(5, n=3, K=4, sizes=(4, 1), m=3)
+    problem["metrics"][0] = np.diag([1.0, -1.0, 1.0])
+    with pytest.raises(InvalidGain, match="semi-definite"):
+        barycenter_trusted(**problem, n_support=K, rng=np.random.default_rng(0))
+    problem, K = make_problem(5, n=3, K=4, sizes=(4, 1), m=3)
+    problem["weights"] = np.zeros(2)
+    with pytest.raises(SingularError):
+        barycenter_trusted(**problem, n_support=K, rng=np.random.default_rng(0))
+    problem, K = make_problem(5, n=3, K=4, sizes=(4, 1), m=3)
+    problem["samples"][0] = problem["samples"][0] * 1e300  # finite, but the whitened terms overflow
+    with pytest.raises(NonFiniteError), np.errstate(over="ignore", invalid="ignore"):
+        barycenter_trusted(**problem, n_support=K, rng=np.random.default_rng(0))
