@@ -47,16 +47,18 @@ class SphereObstacleDistance:
     def set_obstacles(self, obstacles: Sequence[Primitive]) -> None:
         """Replace the obstacles (called when obstacles move)."""
         self.obstacles = ObstacleSet(obstacles)
+        self._size = len(self.obstacles) * len(getattr(self, "_radii", ()))
 
     def bind(self, kinematics: Kinematics) -> None:
         """Attach the sphere centres to their parent joints."""
         self._joints, self._offsets = kinematics.attach(self.spheres.frame_ids, self.spheres.centers)
         self._radii = np.asarray(self.spheres.radii, dtype=float)
+        self._size = len(self.obstacles) * len(self._radii)
         self._nv = kinematics.nv
 
     def compute(self, kinematics: Kinematics) -> TaskState:
         """Return the ``(A, 1)`` task state of the active pairs."""
-        size = len(self.obstacles) * len(self._radii)
+        size = self._size
         if size == 0:
             self._count, self._flat, self.min_distance = 0, -1, np.inf
             return empty_state(1, self._nv)
