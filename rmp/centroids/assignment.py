@@ -50,7 +50,7 @@ from __future__ import annotations
 import numpy as np
 
 from rmp.errors import NonFiniteError, ShapeError
-from rmp.kernels.jit import njit
+from rmp.kernels.jit import inline, njit
 
 #: Augmenting row reduction passes (step 3 of the module docstring).
 ROW_REDUCTION_PASSES = 2
@@ -300,28 +300,22 @@ def _augment(C, u, v, col4row, row4col, start, dist, path, in_rows, in_cols, rem
     return 0
 
 
+@inline
+def _equal_rows(C: np.ndarray, p: int, q: int) -> bool:
+    for t in range(C.shape[1]):
+        if C[p, t] != C[q, t]:
+            return False
+    return True
+
+
 @njit
 def has_repeated_lines(C: np.ndarray) -> bool:
     """Whether two rows or two columns of the square ``C`` are exactly equal (then optima tie exactly)."""
-    n = C.shape[0]
+    n, Ct = C.shape[0], C.T
     for p in range(n):
         for q in range(p + 1, n):
-            if C[p, 0] == C[q, 0]:
-                same = True
-                for t in range(1, n):
-                    if C[p, t] != C[q, t]:
-                        same = False
-                        break
-                if same:
-                    return True
-            if C[0, p] == C[0, q]:
-                same = True
-                for t in range(1, n):
-                    if C[t, p] != C[t, q]:
-                        same = False
-                        break
-                if same:
-                    return True
+            if _equal_rows(C, p, q) or _equal_rows(Ct, p, q):
+                return True
     return False
 
 
