@@ -52,8 +52,8 @@ class Kinematics:
                 self.supports[joint, idx_v : idx_v + nv] = 1.0
         self.q = np.zeros(model.nq)
         self.v = np.zeros(model.nv)
-        self.J = np.zeros((6, model.nv))
-        self.dJ = np.zeros((6, model.nv))
+        # views of the Pinocchio data's own matrices, which every compute() overwrites in place
+        self.J, self.dJ = self.data.J, self.data.dJ
         self.Jt, self.dJt = self.J.T, self.dJ.T
         self._q_shape, self._v_shape = (model.nq,), (model.nv,)
         self._placements: np.ndarray | None = None
@@ -77,10 +77,7 @@ class Kinematics:
         if not kernels.all_finite(q, v):
             raise NonFiniteError(f"state must be finite: q={q}, v={v}")
         self.q, self.v = q, v
-        data = self.data
-        pin.computeJointJacobiansTimeVariation(self.model, data, q, v)
-        self.J, self.dJ = J, dJ = data.J, data.dJ
-        self.Jt, self.dJt = J.T, dJ.T
+        pin.computeJointJacobiansTimeVariation(self.model, self.data, q, v)  # fills self.J, self.dJ
         self._placements = None
 
     def joint_placements(self) -> np.ndarray:

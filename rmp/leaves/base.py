@@ -76,11 +76,13 @@ class Leaf:
             setattr(self, key, value)
         self.robot = None
         self.last: LeafTerms | None = None
+        self._pullback_into = None
 
     def bind(self, robot, kinematics: Kinematics) -> None:
         """Attach the leaf to a robot (called by :meth:`rmp.Flow.add`)."""
         self.robot = robot
         self.map.bind(kinematics)
+        self._pullback_into = getattr(self.map, "pullback_into", None)
 
     def policy(self, x: np.ndarray, xd: np.ndarray):
         """Return the desired task acceleration ``a`` and metric ``M`` at ``(x, x_dot)``."""
@@ -168,7 +170,7 @@ class Leaf:
         task = terms.task
         if task.x.shape[0] == 0:
             return out
-        fast = getattr(self.map, "pullback_into", None)
+        fast = self._pullback_into
         if fast is not None:
             fast(task, terms.a, terms.M, self.weight, out.f, out.M)
         else:
