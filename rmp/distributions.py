@@ -16,6 +16,7 @@ from typing import NamedTuple
 import numpy as np
 
 from rmp.errors import InvalidGain, NonFiniteError, ShapeError
+from rmp.kernels.checks import finite, finite2
 
 
 class Samples(NamedTuple):
@@ -81,7 +82,7 @@ def check_distribution(
         y = np.asarray(value.y, dtype=float)
         if y.ndim != 2 or y.shape[1] != m or y.shape[0] < 1:
             raise ShapeError(f"{who}: samples", ("K", m), y.shape)
-        if not np.isfinite(y).all():
+        if not finite(y):
             raise NonFiniteError(f"{who}: samples are not finite")
         labels = None if value.labels is None else np.asarray(value.labels, dtype=int)
         if labels is not None and labels.shape != (y.shape[0],):
@@ -91,7 +92,7 @@ def check_distribution(
         mean, cov = np.asarray(value.mean, dtype=float), np.asarray(value.covariance, dtype=float)
         if mean.shape != (m,) or cov.shape != (m, m):
             raise ShapeError(f"{who}: Gaussian mean/covariance", ((m,), (m, m)), (mean.shape, cov.shape))
-        if not (np.isfinite(mean).all() and np.isfinite(cov).all()):
+        if not finite2(mean, cov):
             raise NonFiniteError(f"{who}: Gaussian is not finite")
         if not trusted_covariance and (not np.allclose(cov, cov.T) or np.linalg.eigvalsh(cov).min() < -1e-12):
             raise InvalidGain(f"{who}: covariance must be symmetric positive semi-definite")

@@ -23,6 +23,7 @@ import pinocchio as pin
 
 from rmp.errors import FrameNotFound, NonFiniteError, ShapeError
 from rmp.kernels import points as kernels
+from rmp.kernels.checks import finite2
 
 
 class Kinematics:
@@ -74,7 +75,7 @@ class Kinematics:
             raise ShapeError("q", self._q_shape, q.shape)
         if v.shape != self._v_shape:
             raise ShapeError("v", self._v_shape, v.shape)
-        if not kernels.all_finite(q, v):
+        if not finite2(q, v):
             raise NonFiniteError(f"state must be finite: q={q}, v={v}")
         self.q, self.v = q, v
         pin.computeJointJacobiansTimeVariation(self.model, self.data, q, v)  # fills self.J, self.dJ

@@ -65,18 +65,6 @@ def joint_placements(q, chain, axes, local, T):
         _compose(T[chain[j, 0]], local[j], X, T[j])
 
 
-@njit
-def all_finite(q, v):
-    """Whether every entry of ``q`` and ``v`` is finite."""
-    for x in q:
-        if not math.isfinite(x):
-            return False
-    for x in v:
-        if not math.isfinite(x):
-            return False
-    return True
-
-
 @inline
 def _compose(A, B, C, out):
     """``out = A B C`` for homogeneous transforms (4, 4) (the last rows are ``0 0 0 1``)."""

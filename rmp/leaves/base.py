@@ -20,6 +20,7 @@ import numpy as np
 from rmp.algebra import Pullback
 from rmp.distributions import Distribution, Gaussian, Samples, check_distribution
 from rmp.errors import InvalidGain, NonFiniteError, ShapeError
+from rmp.kernels.checks import finite2
 from rmp.kernels.pullback import accumulate
 from rmp.kinematics import Kinematics
 from rmp.maps.base import TaskMap, TaskState
@@ -138,9 +139,8 @@ class Leaf:
                 f"{self.name}: only a single-task leaf may return a distribution (it has {P} tasks)"
             )
         distribution = check_distribution(out[0], m, self.name, self.trusted_covariance)
-        a, M = self._check(
-            np.asarray(distribution.mean, dtype=float)[None], np.asarray(out[1], dtype=float)[None], 1, m
-        )
+        M = np.asarray(out[1], dtype=float)  # (m, m), or (1, m, m) from a vectorized policy
+        a, M = self._check(distribution.mean[None], M[None] if M.shape == (m, m) else M, 1, m)
         return LeafTerms(task, a, M, distribution)
 
     def _check(self, a, M, P: int, m: int):
@@ -154,7 +154,7 @@ class Leaf:
             raise ShapeError(f"{self.name}: policy acceleration", (P, m), a.shape)
         if M.shape != (P, m, m):
             raise ShapeError(f"{self.name}: policy metric", (P, m, m), M.shape)
-        if not (np.isfinite(a).all() and np.isfinite(M).all()):
+        if not finite2(a, M):
             raise NonFiniteError(f"{self.name}: policy returned a non-finite acceleration or metric")
         return a, M
 

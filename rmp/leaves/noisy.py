@@ -25,6 +25,7 @@ class Noisy(Leaf):
             raise InvalidGain(f"Noisy wraps an rmp.leaves.Leaf, got {type(leaf).__name__}")
         self.inner = leaf
         self.name = f"{leaf.name}+noise"
+        self.vectorized = leaf.vectorized  # hand the task state over in the wrapped leaf's layout
         super().__init__(leaf.map, leaf.weight if weight is None else weight)
         self._covariance = covariance
 
@@ -47,18 +48,14 @@ class Noisy(Leaf):
         self.factor = gaussian_factor(cov)
 
     def policy(self, x: np.ndarray, xd: np.ndarray):
-        """The wrapped policy's metric, and a Gaussian around its acceleration."""
-        if self.inner.vectorized:
-            out = self.inner.policy(x[None], xd[None])
-            if out is None:
-                return None
-            a, M = np.asarray(out[0]).reshape(-1), np.asarray(out[1]).reshape(len(x), len(x))
-        else:
-            out = self.inner.policy(x, xd)
-            if out is None:
-                return None
-            a, M = out
-        return Gaussian(np.asarray(a, dtype=float), self.covariance, self.factor), M
+        """The wrapped policy's metric, and a Gaussian around its acceleration.
+
+        Takes the task state the way the wrapped leaf does (stacked ``(1, m)`` if it is vectorized).
+        """
+        out = self.inner.policy(x, xd)
+        if out is None:
+            return None
+        return Gaussian(np.asarray(out[0], dtype=float).reshape(-1), self.covariance, self.factor), out[1]
 
     def set_target(self, *args, **kwargs) -> None:
         """Forward to the wrapped leaf."""
