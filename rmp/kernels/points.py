@@ -83,15 +83,20 @@ def _compose(A, B, C, out):
 @njit
 def attached_positions(T, joints, offsets):
     """World positions ``(P, 3)`` of points at ``offsets`` (P, 3) in the frames of ``joints`` (P,)."""
-    P = joints.shape[0]
-    out = np.empty((P, 3))
-    for i in range(P):
+    out = np.empty((joints.shape[0], 3))
+    _positions_into(T, joints, offsets, out)
+    return out
+
+
+@inline
+def _positions_into(T, joints, offsets, out):
+    """Write ``out[i] = T[joints[i]] (offsets[i], 1)`` for every point ``i``."""
+    for i in range(joints.shape[0]):
         Tj = T[joints[i]]
         for a in range(3):
             out[i, a] = (
                 Tj[a, 0] * offsets[i, 0] + Tj[a, 1] * offsets[i, 1] + Tj[a, 2] * offsets[i, 2] + Tj[a, 3]
             )
-    return out
 
 
 @inline
@@ -152,10 +157,6 @@ def attached_points(T, Jt, dJt, v, supports, joints, offsets, p, p_dot, Jp, jdv)
 
     The points sit at ``offsets`` (P, 3) in the frames of ``joints`` (P,); ``T`` holds the joint placements.
     """
+    _positions_into(T, joints, offsets, p)
     for i in range(joints.shape[0]):
-        Tj = T[joints[i]]
-        for a in range(3):
-            p[i, a] = (
-                Tj[a, 0] * offsets[i, 0] + Tj[a, 1] * offsets[i, 1] + Tj[a, 2] * offsets[i, 2] + Tj[a, 3]
-            )
         point_terms_into(Jt, dJt, v, supports[joints[i]], p[i], Jp[i], p_dot[i], jdv[i])
