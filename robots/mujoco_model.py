@@ -49,6 +49,7 @@ import pinocchio as pin
 from rmp.geometry.primitives import Box, Capsule, Plane, Sphere
 from robots.errors import RobotError
 from robots.robot import Robot
+from robots.urdf_file import resolve_mesh
 
 EE_SITE = "ee"
 """Name of the tool-centre site (at ``robot.ee_frame``)."""
@@ -133,7 +134,10 @@ def urdf_text(robot: Robot) -> str:
         for visual in link.findall("visual"):
             link.remove(visual)
     for mesh in root.iter("mesh"):
-        mesh.set("filename", resolve_package(mesh.get("filename", ""), robot.package_dir))
+        filename = mesh.get("filename", "")
+        mesh.set(
+            "filename", resolve_package(filename, robot.package_dir, robot.urdf_path, robot.package_dirs)
+        )
     for extension in root.findall("mujoco"):
         root.remove(extension)
     extension = ElementTree.SubElement(root, "mujoco")
@@ -145,8 +149,16 @@ def urdf_text(robot: Robot) -> str:
     return ElementTree.tostring(root, encoding="unicode")
 
 
-def resolve_package(filename: str, package_dir: Path) -> str:
-    """Map a ``package://`` (or ``file://``) URI to an absolute path under ``package_dir``."""
+def resolve_package(filename: str, package_dir: Path, urdf_path: Path | None = None, package_dirs=()) -> str:
+    """Map a mesh URI to an absolute path: ``package://`` under ``package_dir``, ``file://``, or as is.
+
+    With ``urdf_path``, :func:`robots.urdf_file.resolve_mesh` is tried first (``package_dir``, then
+    ``package_dirs`` and the folders above the URDF; relative paths from the URDF's folder).
+    """
+    if urdf_path is not None:
+        found = resolve_mesh(filename, Path(urdf_path).parent, (package_dir, *package_dirs))
+        if found is not None:
+            return str(found)
     if filename.startswith("package://"):
         return str(Path(package_dir) / filename[len("package://") :])
     if filename.startswith("file://"):

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -59,10 +59,19 @@ class Robot:
         spheres: control spheres covering each link's collision geometry.
         self_collision_pairs: geometry-name pairs kept after the SRDF's disabled pairs.
         urdf_path: URDF file the models were built from.
-        srdf_path: SRDF file of the disabled collision pairs.
+        srdf_path: SRDF file of the disabled collision pairs (``None`` when there is none).
         package_dir: folder that resolves ``package://`` mesh paths.
         locked: joints removed from the model and the values they are locked at.
         description: one line for listings.
+        package_dirs: further folders that resolve ``package://`` mesh paths (robots loaded from a path).
+        source: what :func:`robots.load` was given: the registered name, or the URDF's absolute path.
+        options: the other keyword arguments of :func:`robots.load` that rebuild this robot from ``source``.
+        dropped_pairs: collision-object pairs left out of ``self_collision_pairs`` without an SRDF, each
+            ``(a, b, reason)``.
+        spheres_origin: where the control spheres come from: ``"packaged"``, ``"fitted"`` (now, then
+            cached), ``"cached"`` (user cache folder) or ``"lula"`` (the Lula robot description).
+        continuous_joints: joints that are continuous in the URDF (unwrapped angle, infinite limits).
+        lula_path: the Lula robot description the robot was loaded with.
 
     """
 
@@ -80,10 +89,17 @@ class Robot:
     spheres: Spheres
     self_collision_pairs: tuple[tuple[str, str], ...]
     urdf_path: Path
-    srdf_path: Path
+    srdf_path: Path | None
     package_dir: Path
     locked: dict[str, float]
     description: str = ""
+    package_dirs: tuple[Path, ...] = ()
+    source: str = ""
+    options: dict = field(default_factory=dict)
+    dropped_pairs: tuple[tuple[str, str, str], ...] = ()
+    spheres_origin: str = "packaged"
+    continuous_joints: tuple[str, ...] = ()
+    lula_path: Path | None = None
 
     @property
     def nq(self) -> int:
