@@ -17,6 +17,7 @@ import numpy as np
 import robots
 from scenarios.errors import ScenarioError
 from scenarios.obstacles import ObstacleMotion, build_primitive, rpy_matrix
+from scenarios.robot_source import load_robot
 from scenarios.schema import Scenario, TargetSpec
 
 #: resolvers that make use of stochastic leaves: with them the flow gets the detour leaf
@@ -150,7 +151,7 @@ def build_flow(scenario: Scenario, *, resolver: str | None = None, seed: int | N
     from rmp import leaves
     from rmp.errors import InvalidGain
 
-    robot = robots.load(scenario.robot)
+    robot = load_robot(scenario.robot)
     resolver_name = resolver or scenario.resolver
     seed = scenario.seed if seed is None else seed
     try:

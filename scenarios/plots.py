@@ -81,8 +81,9 @@ def write_plots(result, out_dir: str | Path) -> list[Path]:
         ax = axes[i, 0]
         ax.plot(t, q[:, i])
         low, high = robot_limits[0][i], robot_limits[1][i]
-        ax.axhline(low, color="red", linestyle="--", linewidth=0.8)
-        ax.axhline(high, color="red", linestyle="--", linewidth=0.8)
+        for bound in (low, high):
+            if np.isfinite(bound):  # a continuous joint has none
+                ax.axhline(bound, color="red", linestyle="--", linewidth=0.8)
         ax.set_ylabel(f"q{i + 1} [rad]")
     axes[-1, 0].set_xlabel("time [s]")
     fig.suptitle(f"{scenario.name}: joints and their limits")
@@ -92,8 +93,8 @@ def write_plots(result, out_dir: str | Path) -> list[Path]:
     return paths
 
 
-def _limits(robot_name: str) -> tuple[np.ndarray, np.ndarray]:
-    import robots
+def _limits(robot_spec) -> tuple[np.ndarray, np.ndarray]:
+    from scenarios.robot_source import load_robot
 
-    robot = robots.load(robot_name)
+    robot = load_robot(robot_spec)
     return robot.q_min, robot.q_max

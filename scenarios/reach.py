@@ -22,9 +22,9 @@ import robots
 
 
 @functools.cache
-def reach_estimate(robot_name: str) -> tuple[np.ndarray, float]:
-    """Return ``(shoulder position (3,) [m], reach [m])`` of robot ``robot_name`` (see module docstring)."""
-    robot = robots.load(robot_name)
+def reach_estimate(robot: str | robots.Robot) -> tuple[np.ndarray, float]:
+    """Return ``(shoulder position (3,) [m], reach [m])`` of a robot or robot name (see module docstring)."""
+    robot = robots.load(robot) if isinstance(robot, str) else robot
     model = robot.model
     data = model.createData()
     pin.framesForwardKinematics(model, data, robot.home)

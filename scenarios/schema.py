@@ -4,7 +4,7 @@ A scenario is a TOML file::
 
     name = "free_reach"
     description = "Reach a point in free space"
-    robot = "panda"                  # robots.names()
+    robot = "panda"                  # robots.names(), or a URDF file relative to this file
     start = "home"                   # or joint values [rad], one per joint
     duration_s = 3.0
     control_dt_s = 0.001             # control period [s] (1 kHz)
@@ -34,6 +34,16 @@ A scenario is a TOML file::
     radius = 0.05
     motion = { velocity = [0.0, 0.2, 0.0] }             # optional: constant velocity [m/s]
     # motion = { waypoints = [[...], [...]], speed_mps = 0.2, loop = true }
+
+A robot given by URDF with options is a table instead (paths relative to the scenario file)::
+
+    [robot]
+    urdf = "arm.urdf"
+    ee_frame = "tool"                # optional: the tool frame (default: the single leaf link)
+    srdf = "arm.srdf"                # optional: disabled collision pairs, home
+    lula = "robot_description.yaml"  # optional: controlled joints, home, limits, spheres
+    home = [0.0, 0.5, 1.0, 0.0]      # optional [rad]
+    package_dirs = ["meshes"]        # optional: folders resolving package:// mesh paths
 
 Sizes are in metres, angles in radians, times in seconds. Unknown keys are errors (with a suggestion);
 NaN and infinity are rejected everywhere. Checks that need the robot (joint count and limits of ``start``,
@@ -202,12 +212,31 @@ class Tolerance(_Model):
     orientation_rad: Positive = 0.05
 
 
+class RobotFile(_Model):
+    """A robot given by its URDF file and the options of ``robots.load`` (paths relative to the scenario)."""
+
+    urdf: str = Field(min_length=1)
+    ee_frame: str | None = None
+    srdf: str | None = None
+    lula: str | None = None
+    home: tuple[float, ...] | None = None
+    package_dirs: tuple[str, ...] = ()
+
+    def options(self) -> dict:
+        """The keyword arguments of ``robots.load(self.urdf, ...)``."""
+        options = {"ee_frame": self.ee_frame, "srdf": self.srdf, "lula": self.lula, "home": self.home}
+        options = {key: value for key, value in options.items() if value is not None}
+        if self.package_dirs:
+            options["package_dirs"] = self.package_dirs
+        return options
+
+
 class Scenario(_Model):
     """A reach/avoid task: robot, start, targets, obstacles, timing, resolver and tolerances."""
 
     name: str = Field(min_length=1)
     description: str = ""
-    robot: str = "panda"
+    robot: str | RobotFile = "panda"
     start: Start = "home"
     targets: list[TargetSpec] = Field(min_length=1)
     obstacles: list[ObstacleSpec] = Field(default_factory=list)
@@ -281,10 +310,14 @@ def load_scenario(source: str | Path, *, check_robot: bool = True) -> Scenario:
 
     """
     from scenarios.catalog import read_source
+    from scenarios.robot_source import resolve_paths
     from scenarios.validate import check_scenario
 
     text, label = read_source(source)
     scenario = parse_scenario(read_toml(text, label), label)
+    if not label.endswith("(built-in)"):
+        folder = Path(label).resolve().parent
+        scenario = scenario.model_copy(update={"robot": resolve_paths(scenario.robot, folder)})
     if check_robot:
         check_scenario(scenario, label)
     return scenario

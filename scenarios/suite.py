@@ -22,9 +22,9 @@ from collections.abc import Callable, Sequence
 import numpy as np
 import pinocchio as pin
 
-import robots
 from scenarios.obstacles import point_distance
-from scenarios.schema import Scenario
+from scenarios.robot_source import load_robot
+from scenarios.schema import RobotFile, Scenario
 
 GENERATORS: dict[str, Callable[..., list[Scenario]]] = {}
 
@@ -49,8 +49,8 @@ class UnknownSuiteError(KeyError):
         return self.args[0]
 
 
-def generate(name: str, n: int, seed: int = 0, robot: str = "panda") -> list[Scenario]:
-    """Return the ``n`` scenarios of suite ``name`` for ``seed``.
+def generate(name: str, n: int, seed: int = 0, robot: str | RobotFile = "panda") -> list[Scenario]:
+    """Return the ``n`` scenarios of suite ``name`` for ``seed`` (``robot``: a name, URDF path or table).
 
     Raises:
         UnknownSuiteError: ``name`` is not in :data:`GENERATORS`.
@@ -62,9 +62,9 @@ def generate(name: str, n: int, seed: int = 0, robot: str = "panda") -> list[Sce
 
 
 @functools.cache
-def _robot_geometry(name: str):
+def _robot_geometry(name: str | RobotFile):
     """Tool position and sample points along the links at the home configuration, and the FK data."""
-    robot = robots.load(name)
+    robot = load_robot(name)
     model, data = robot.model, robot.model.createData()
     pin.framesForwardKinematics(model, data, robot.home)
     ee = model.getFrameId(robot.ee_frame)
@@ -83,7 +83,8 @@ def _tool_position(robot, q: np.ndarray, frame_id: int) -> np.ndarray:
 
 
 def _reachable_target(robot, rng: np.random.Generator, start: np.ndarray, frame_id: int) -> np.ndarray:
-    middle, half = 0.5 * (robot.q_min + robot.q_max), 0.5 * (robot.q_max - robot.q_min)
+    low, high = np.maximum(robot.q_min, -np.pi), np.minimum(robot.q_max, np.pi)  # continuous: one turn
+    middle, half = 0.5 * (low + high), 0.5 * (high - low)
     for _ in range(1000):
         q = middle + 0.9 * half * rng.uniform(-1.0, 1.0, robot.nq)
         p = _tool_position(robot, q, frame_id)
@@ -93,7 +94,7 @@ def _reachable_target(robot, rng: np.random.Generator, start: np.ndarray, frame_
     raise RuntimeError("no target found in the workspace shell after 1000 draws")
 
 
-def _obstacle(rng, start, target, body_points, robot: str = "panda") -> dict | None:
+def _obstacle(rng, start, target, body_points, robot: str | RobotFile = "panda") -> dict | None:
     segment = target - start
     s = rng.uniform(0.35, 0.65)
     direction = rng.normal(size=3)
@@ -125,20 +126,20 @@ def _obstacle(rng, start, target, body_points, robot: str = "panda") -> dict | N
     return spec
 
 
-def start_clearance(robot: str, obstacles) -> float:
+def start_clearance(robot: str | RobotFile, obstacles) -> float:
     """Smallest clearance [m] of ``robot``'s control spheres at its home configuration to ``obstacles``."""
     import rmp
 
-    model = robots.load(robot)
+    model = load_robot(robot)
     leaf = rmp.leaves.CollisionAvoidance(list(obstacles))
     rmp.Flow(model, leaves=[leaf, rmp.leaves.Damping()]).step(model.home, np.zeros(model.nv))
     return leaf.last_min_distance
 
 
 @generator("reach-avoid")
-def reach_avoid(n: int, seed: int = 0, robot: str = "panda") -> list[Scenario]:
+def reach_avoid(n: int, seed: int = 0, robot: str | RobotFile = "panda") -> list[Scenario]:
     """Random feasible reach/avoid scenarios (see the module docstring)."""
-    model = robots.load(robot)
+    model = load_robot(robot)
     start, body_points, frame_id = _robot_geometry(robot)
     out = []
     for i in range(n):
@@ -174,11 +175,12 @@ def reach_avoid(n: int, seed: int = 0, robot: str = "panda") -> list[Scenario]:
 # Running a suite
 
 
-def _init_worker(robot: str) -> None:
+def _init_worker(robot: str | RobotFile) -> None:
     import warnings
 
     warnings.filterwarnings("ignore", message="no control spheres")
-    robots.load(robot)  # once per worker
+    warnings.filterwarnings("ignore", message=".*no acceleration limits")
+    load_robot(robot)  # once per worker
 
 
 def _run_one(job: tuple[Scenario, str | None]) -> dict:

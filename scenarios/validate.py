@@ -1,6 +1,7 @@
 """Checks of a parsed scenario that need the robot, the resolvers and the leaves.
 
-- ``robot`` is a registered robot; ``resolver`` a registered resolver; ``leaves`` keys are leaf names;
+- ``robot`` is a registered robot or a URDF that loads (with its SRDF and Lula files); ``resolver`` a
+  registered resolver; ``leaves`` keys are leaf names;
 - ``start`` has one value per joint, each within the joint's limits;
 - every target is within the reach estimate of :mod:`scenarios.reach` (farther from the shoulder than the
   summed link lengths is an error) and outside every static obstacle;
@@ -18,6 +19,7 @@ import robots
 from scenarios.errors import ScenarioError
 from scenarios.obstacles import build_primitive, point_distance
 from scenarios.reach import reach_estimate
+from scenarios.robot_source import label, load_robot
 from scenarios.schema import Scenario
 
 
@@ -80,13 +82,16 @@ def problems(scenario: Scenario, *, resolver: str | None = None) -> list[tuple[s
     if any(t.has_orientation for t in scenario.targets) and not scenario.targets[0].has_orientation:
         found.append(("targets[0]", "the first target needs an orientation when a later one has one"))
     try:
-        robot = robots.load(scenario.robot)
+        robot = load_robot(scenario.robot)
     except robots.UnknownRobot:
         valid = robots.names()
-        found.append(("robot", _unknown("robot", scenario.robot, valid)))
+        found.append(("robot", _unknown("robot", scenario.robot, valid) + "; or a URDF file"))
+        return found
+    except robots.RobotError as error:
+        found.append(("robot", str(error)))
         return found
     found += _start_problems(scenario, robot)
-    found += _target_problems(scenario)
+    found += _target_problems(scenario, robot)
     if not found:
         found += _build_problems(scenario, resolver_name)
     return found
@@ -118,8 +123,8 @@ def _start_problems(scenario: Scenario, robot) -> list[tuple[str, str]]:
     return found
 
 
-def _target_problems(scenario: Scenario) -> list[tuple[str, str]]:
-    shoulder, reach = reach_estimate(scenario.robot)
+def _target_problems(scenario: Scenario, robot) -> list[tuple[str, str]]:
+    shoulder, reach = reach_estimate(robot)
     static = [(i, build_primitive(spec)) for i, spec in enumerate(scenario.obstacles) if spec.motion is None]
     found = []
     for i, target in enumerate(scenario.targets):
@@ -129,7 +134,7 @@ def _target_problems(scenario: Scenario) -> list[tuple[str, str]]:
             found.append(
                 (
                     f"targets[{i}].position",
-                    f"out of reach: {distance:.3f} m from the shoulder of {scenario.robot}, "
+                    f"out of reach: {distance:.3f} m from the shoulder of {label(scenario.robot)}, "
                     f"which reaches at most {reach:.3f} m",
                 )
             )

@@ -35,6 +35,8 @@ HEADLIGHT_AMBIENT = (0.3, 0.3, 0.3)
 HEADLIGHT_DIFFUSE = (0.5, 0.5, 0.5)
 TARGET_RADIUS_M = 0.02
 TARGET_RGBA = (0.1, 0.75, 0.25, 1.0)
+SPHERE_RGBA = (0.2, 0.5, 0.95, 0.35)
+"""Colour of the control spheres drawn with ``spheres=True``."""
 
 
 class _NoContextError(Exception):
@@ -76,6 +78,7 @@ def render_array(
     height: int = 480,
     targets: Sequence[np.ndarray] = (),
     floor: bool = True,
+    spheres: bool = False,
 ) -> np.ndarray:
     """Render ``robot`` at configuration ``q`` among ``obstacles``; return RGB pixels ``(height, width, 3)``.
 
@@ -87,6 +90,7 @@ def render_array(
         height: image height [px].
         targets: target positions [m] drawn as small green balls.
         floor: draw the floor.
+        spheres: draw the robot's control spheres (translucent blue) over it.
 
     Raises:
         VizUnavailable: if no offscreen OpenGL backend works in this process.
@@ -126,16 +130,19 @@ def render_array(
         mujoco.mjv_updateScene(
             model, data, mujoco.MjvOption(), None, camera, mujoco.mjtCatBit.mjCAT_ALL, scene
         )
-        for position in targets:
+        balls = [(np.asarray(p, dtype=float), TARGET_RADIUS_M, TARGET_RGBA) for p in targets]
+        if spheres:
+            balls += [(c, float(r), SPHERE_RGBA) for c, r in zip(*sphere_world(robot, q), strict=True)]
+        for position, radius, rgba in balls:
             if scene.ngeom >= scene.maxgeom:
                 break
             mujoco.mjv_initGeom(
                 scene.geoms[scene.ngeom],
                 mujoco.mjtGeom.mjGEOM_SPHERE,
-                np.array([TARGET_RADIUS_M, 0.0, 0.0]),
-                np.asarray(position, dtype=float),
+                np.array([radius, 0.0, 0.0]),
+                position,
                 np.eye(3).ravel(),
-                np.array(TARGET_RGBA, dtype=np.float32),
+                np.array(rgba, dtype=np.float32),
             )
             scene.ngeom += 1
         render_context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
@@ -152,6 +159,17 @@ def render_array(
     return np.flipud(pixels).copy()
 
 
+def sphere_world(robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World centres [m] ``(S, 3)`` and radii ``(S,)`` of ``robot``'s control spheres at ``q``."""
+    import pinocchio as pin
+
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, np.asarray(q, dtype=float))
+    spheres = robot.spheres
+    centers = [data.oMf[int(f)].act(c) for f, c in zip(spheres.frame_ids, spheres.centers, strict=True)]
+    return np.array(centers).reshape(-1, 3), np.asarray(spheres.radii, dtype=float)
+
+
 def render_png(
     robot,
     q: np.ndarray,
@@ -161,6 +179,7 @@ def render_png(
     height: int = 480,
     *,
     targets: Sequence[np.ndarray] = (),
+    spheres: bool = False,
 ) -> Path:
     """Render ``robot`` at ``q`` among ``obstacles`` (see :func:`render_array`) and write a PNG to ``path``.
 
@@ -176,12 +195,15 @@ def render_png(
     """
     path = Path(path)
     try:
-        pixels = render_array(robot, q, obstacles, width=width, height=height, targets=targets)
+        pixels = render_array(
+            robot, q, obstacles, width=width, height=height, targets=targets, spheres=spheres
+        )
     except VizUnavailable as error:
         cause = error.__cause__
         if not (isinstance(cause, _NoContextError) and cause.retry_in_child):
             raise
-        _render_in_child(robot.name, q, obstacles, path, width, height, targets, error)
+        source = (robot.source or robot.name, dict(robot.options), spheres)
+        _render_in_child(source, q, obstacles, path, width, height, targets, error)
         return path
     write_png(pixels, path)
     return path
@@ -205,13 +227,13 @@ def write_png(pixels: np.ndarray, path: Path) -> None:
         raise
 
 
-def _render_in_child(name, q, obstacles, path, width, height, targets, error) -> None:
+def _render_in_child(source, q, obstacles, path, width, height, targets, error) -> None:
     with tempfile.TemporaryDirectory() as folder:
         job = Path(folder) / "job.pickle"
         job.write_bytes(
             pickle.dumps(
                 (
-                    name,
+                    source,
                     np.asarray(q),
                     tuple(obstacles),
                     str(path),
@@ -235,12 +257,14 @@ def _render_in_child(name, q, obstacles, path, width, height, targets, error) ->
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Render one pickled job ``(robot name, q, obstacles, path, width, height, targets)``."""
+    """Render one pickled job: ``((robot source, options, spheres), q, obstacles, path, w, h, targets)``."""
     import robots
 
     args = sys.argv[1:] if argv is None else list(argv)
-    name, q, obstacles, path, width, height, targets = pickle.loads(Path(args[0]).read_bytes())
-    pixels = render_array(robots.load(name), q, obstacles, width=width, height=height, targets=targets)
+    source, q, obstacles, path, width, height, targets = pickle.loads(Path(args[0]).read_bytes())
+    name, options, spheres = (source, {}, False) if isinstance(source, str) else source
+    robot = robots.load(name, **options)
+    pixels = render_array(robot, q, obstacles, width=width, height=height, targets=targets, spheres=spheres)
     write_png(pixels, Path(path))
     return 0
 

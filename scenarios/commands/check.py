@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from scenarios.errors import ScenarioError
+from scenarios.robot_source import label
 from scenarios.schema import load_scenario
 
 
@@ -36,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
                 print(line, file=sys.stderr)
             continue
         print(
-            f"{source}: ok ({scenario.name}, {scenario.robot}, {len(scenario.targets)} target(s), "
+            f"{source}: ok ({scenario.name}, {label(scenario.robot)}, {len(scenario.targets)} target(s), "
             f"{len(scenario.obstacles)} obstacle(s))"
         )
     return 2 if bad else 0

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from scenarios.errors import ScenarioError
 from scenarios.output import jsonable
+from scenarios.robot_source import label
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -156,7 +157,7 @@ def summary_document(result) -> dict:
     """Return the ``summary.json`` contents: scenario, resolver, seed, status and the metrics."""
     return {
         "scenario": result.scenario.name,
-        "robot": result.scenario.robot,
+        "robot": label(result.scenario.robot),
         "resolver": result.resolver,
         "seed": result.seed,
         "expect": result.scenario.expect,
@@ -209,7 +210,7 @@ def summary_text(result) -> str:
     """Return a few lines saying what happened in a run."""
     m, s = result.metrics, result.scenario
     status = "SUCCESS" if m["success"] else "FAILED"
-    lines = [f"{s.name} ({s.robot}, {result.resolver}, seed {result.seed}): {status}"]
+    lines = [f"{s.name} ({label(s.robot)}, {result.resolver}, seed {result.seed}): {status}"]
     done, total = result.extra.get("targets_done", 0), len(s.targets)
     if m["time_to_target_s"] is not None:
         lines.append(
