@@ -110,6 +110,11 @@ def load(
     return robot
 
 
+def forget_paths() -> None:
+    """Forget the robots loaded from URDF paths in this process (the next load builds them again)."""
+    _BY_PATH.clear()
+
+
 def reload(robot: Robot) -> Robot:
     """Load ``robot`` again from what it was loaded from (in another process, say)."""
     return load(robot.source or robot.name, **robot.options)

@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+import os
+import tempfile
 import warnings
 
 import numpy as np
 import pytest
 
-import robots
+# Fitted control spheres go to a fresh folder of this test session, never to the user's cache.
+os.environ["RMP_CENTROIDS_CACHE"] = tempfile.mkdtemp(prefix="rmp-centroids-test-cache-")
+
+import robots  # noqa: E402
 
 ROBOT_NAMES = ("panda", "ur5", "xarm7")
 

@@ -18,7 +18,8 @@ ARM_URDF = """<?xml version="1.0"?>
   <link name="shoulder">
     <inertial><origin xyz="0 0 0.06"/><mass value="1.5"/>
       <inertia ixx="0.004" ixy="0" ixz="0" iyy="0.004" iyz="0" izz="0.002"/></inertial>
-    <collision><origin xyz="0 0 0.06"/><geometry><cylinder radius="0.05" length="0.12"/></geometry></collision>
+    <collision><origin xyz="0 0 0.06"/>
+      <geometry><cylinder radius="0.05" length="0.12"/></geometry></collision>
   </link>
   <joint name="shoulder_pitch" type="revolute">
     <parent link="shoulder"/><child link="upper_arm"/><origin xyz="0 0 0.12"/><axis xyz="0 1 0"/>
@@ -36,7 +37,8 @@ ARM_URDF = """<?xml version="1.0"?>
   <link name="forearm">
     <inertial><origin xyz="0 0 0.125"/><mass value="0.8"/>
       <inertia ixx="0.005" ixy="0" ixz="0" iyy="0.005" iyz="0" izz="0.0005"/></inertial>
-    <collision><origin xyz="0 0 0.125"/><geometry><cylinder radius="0.03" length="0.25"/></geometry></collision>
+    <collision><origin xyz="0 0 0.125"/>
+      <geometry><cylinder radius="0.03" length="0.25"/></geometry></collision>
   </link>
   <joint name="wrist_roll" type="continuous">
     <parent link="forearm"/><child link="hand"/><origin xyz="0 0 0.25"/><axis xyz="0 0 1"/>
@@ -46,7 +48,8 @@ ARM_URDF = """<?xml version="1.0"?>
     <inertial><origin xyz="0.01 0 0.04"/><mass value="0.4"/>
       <inertia ixx="0.0005" ixy="0" ixz="0" iyy="0.0005" iyz="0" izz="0.0003"/></inertial>
     <collision><origin xyz="0 0 0.03"/><geometry><sphere radius="0.035"/></geometry></collision>
-    <collision><origin xyz="0.02 0 0.07" rpy="0 0.3 0"/><geometry><box size="0.04 0.06 0.04"/></geometry></collision>
+    <collision><origin xyz="0.02 0 0.07" rpy="0 0.3 0"/>
+      <geometry><box size="0.04 0.06 0.04"/></geometry></collision>
   </link>
   <joint name="tool_joint" type="fixed">
     <parent link="hand"/><child link="tool"/><origin xyz="0 0 0.1"/>
