@@ -48,6 +48,19 @@ def _material(color: int, opacity: float = 1.0):
     return mg.MeshLambertMaterial(color=color)
 
 
+def _drawable(collision: pin.GeometryModel) -> pin.GeometryModel:
+    """A copy of the primitives (boxes, cylinders, spheres, capsules) of a collision model, to draw."""
+    import coal
+
+    drawn = pin.GeometryModel()
+    for geometry in collision.geometryObjects:
+        if isinstance(geometry.geometry, coal.Box | coal.Cylinder | coal.Sphere | coal.Capsule):
+            copy = geometry.copy()
+            copy.meshColor = np.array([0.85, 0.85, 0.88, 1.0])
+            drawn.addGeometryObject(copy)
+    return drawn
+
+
 class Scene:
     """Draw one run of ``robot`` into the meshcat visualizer ``vis``.
 
@@ -63,7 +76,10 @@ class Scene:
 
         self.vis = vis
         self.robot = robot
-        self.pinviz = MeshcatVisualizer(robot.model, pin.GeometryModel(), robot.visual_model)
+        visual = robot.visual_model
+        if not len(visual.geometryObjects):  # a URDF without <visual>: draw its collision primitives
+            visual = _drawable(robot.collision_model)
+        self.pinviz = MeshcatVisualizer(robot.model, pin.GeometryModel(), visual)
         self.pinviz.initViewer(viewer=vis)
         self.pinviz.loadViewerModel(rootNodeName=robot.name)
         self.data = self.pinviz.data

@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 import robots
-from robots import fit_spheres
+from robots import fit_spheres, sphere_geometry
 from robots.load import spheres_file
 
 NAMES = ["panda", "ur5", "xarm7"]
@@ -124,7 +124,7 @@ def test_check_command_passes_on_shipped_data(capsys):
 
 def _box_link(half):
     corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float) * half
-    grid, planes = fit_spheres._surface_grid(corners, 0.5 * TOLERANCE)
+    grid, planes = sphere_geometry._surface_grid(corners, 0.5 * TOLERANCE)
     return fit_spheres.LinkGeometry("box", corners, np.vstack([corners, grid]), (planes,))
 
 
