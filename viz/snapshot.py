@@ -35,7 +35,7 @@ HEADLIGHT_AMBIENT = (0.3, 0.3, 0.3)
 HEADLIGHT_DIFFUSE = (0.5, 0.5, 0.5)
 TARGET_RADIUS_M = 0.02
 TARGET_RGBA = (0.1, 0.75, 0.25, 1.0)
-SPHERE_RGBA = (0.2, 0.5, 0.95, 0.35)
+SPHERE_RGBA = (0.2, 0.5, 0.95, 0.3)
 """Colour of the control spheres drawn with ``spheres=True``."""
 
 

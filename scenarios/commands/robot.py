@@ -50,6 +50,9 @@ def _source_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="DIR",
         help="folder resolving package:// mesh paths (URDF only; repeatable)",
     )
+    parser.add_argument(
+        "--home", nargs="+", type=float, metavar="Q", help="home configuration [rad] (URDF only)"
+    )
 
 
 def _usage(parser: argparse.ArgumentParser) -> int:
@@ -66,6 +69,7 @@ def load_from_args(args: argparse.Namespace):
         "srdf": args.srdf,
         "lula": args.lula,
         "package_dirs": args.package_dir,
+        "home": args.home,
     }
     options = {key: value for key, value in options.items() if value is not None}
     try:
