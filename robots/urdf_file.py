@@ -136,7 +136,12 @@ def read_urdf(path: str | Path, package_dirs=()) -> UrdfDocument:
         parent_link[child.get("link")] = parent.get("link")
         if joint.get("type") == "continuous":
             continuous.append(name)
-            limits[name] = _make_revolute(joint)
+            try:
+                limits[name] = _make_revolute(joint)
+            except ValueError:
+                raise RobotFileError(
+                    path, f"joint {name!r}: <limit> velocity and effort must be numbers"
+                ) from None
     meshes, collision_meshes = [], []
     for element in root.iter():
         if element.tag not in ("collision", "visual"):

@@ -30,9 +30,10 @@ def test_unknown_name_lists_the_registered_robots():
         robots.load("no_such_robot")
 
 
-def test_same_path_same_object_and_str_or_path(arm, arm_path):
-    assert load_quietly(str(arm_path)) is arm
-    assert load_quietly(arm_path) is arm
+def test_same_path_same_object_and_str_or_path(arm_path):
+    first = load_quietly(arm_path)
+    assert load_quietly(str(arm_path)) is first
+    assert load_quietly(arm_path.parent / ".." / arm_path.parent.name / arm_path.name) is first
 
 
 def test_the_single_leaf_is_the_tool_frame(arm):
@@ -170,6 +171,11 @@ def test_a_missing_mesh_names_the_file(tmp_path):
             "<child link='zz'/></joint></robot>",
             "unknown links",
         ),
+        (
+            "<robot name='a'><link name='b'/><link name='c'/><joint name='j' type='continuous'>"
+            "<parent link='b'/><child link='c'/><limit velocity='fast'/></joint></robot>",
+            "must be numbers",
+        ),
     ],
 )
 def test_malformed_urdf_names_the_file(tmp_path, text, reason):
@@ -201,7 +207,8 @@ def test_an_edited_urdf_loads_again(tmp_path):
 
 def test_reload_rebuilds_from_source_and_options(ur5_path_robot):
     again = robots.reload(ur5_path_robot)
-    assert again is ur5_path_robot
+    assert again is robots.reload(again)
+    assert again.source == ur5_path_robot.source and again.ee_frame == "tool0"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         assert robots.reload(robots.load("ur5")) is robots.load("ur5")
