@@ -1,7 +1,7 @@
 """Self-collision pairs of a robot loaded from a URDF: from its SRDF, or found by sampling.
 
-Without an SRDF the pairs are chosen the way MoveIt's setup assistant does: every pair of collision objects
-on different links is a candidate, and a pair is dropped (with its reason) when
+Without an SRDF the pairs are chosen as MoveIt's collision-matrix generator does: every pair of collision
+objects on different links is a candidate, and a pair is dropped (with its reason) when
 
 - its links are *adjacent* (one joint connects them) or *rigid* (no joint moves one against the other),
 - it is in contact at ``home`` (the controller could not start clear of it), or

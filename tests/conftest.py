@@ -9,7 +9,7 @@ import warnings
 import numpy as np
 import pytest
 
-# Fitted control spheres go to a fresh folder of this test session, never to the user's cache.
+# Fitted control spheres go to a fresh folder of this test run, never to the user's cache.
 os.environ["RMP_CENTROIDS_CACHE"] = tempfile.mkdtemp(prefix="rmp-centroids-test-cache-")
 
 import robots  # noqa: E402

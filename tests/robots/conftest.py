@@ -1,4 +1,4 @@
-"""Robots loaded from URDF paths, once per session: the test arm written here and the UR5 by its file."""
+"""Robots loaded from URDF paths, once per test run: the test arm written here and the UR5 by its file."""
 
 from __future__ import annotations
 
