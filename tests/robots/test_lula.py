@@ -173,6 +173,8 @@ def test_ur5_by_path_with_a_lula_subset(tmp_path):
     cspace_to_urdf_rules:
       - {name: wrist_1_joint, rule: fixed, value: -1.5708}
       - {name: wrist_2_joint, rule: fixed, value: -1.5708}
+    collision_spheres:
+      - forearm_link: [{center: [0.0, 0.0, 0.2], radius: 0.06}]
     """
     robot = load(ur5_urdf(), ee_frame="tool0", package_dirs=[share_dir()], lula=write(tmp_path, text))
     assert robot.nv == 3 and robot.locked == {
@@ -180,4 +182,4 @@ def test_ur5_by_path_with_a_lula_subset(tmp_path):
         "wrist_2_joint": -1.5708,
         "wrist_3_joint": 0.0,
     }
-    assert robot.spheres_origin in ("fitted", "cached") and len(robot.spheres) > 0
+    assert robot.spheres_origin == "lula" and robot.spheres.frames == ("forearm_link",)

@@ -25,10 +25,14 @@ def cache(tmp_path, monkeypatch):
     forget_paths()
 
 
-def load(path, **options):
+FAST = robots.FitParameters(tolerance=0.02, max_spheres=3)
+"""A coarse fit: the cache works the same for every parameter set."""
+
+
+def load(path, fit=FAST, **options):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return robots.load(path, **options)
+        return robots.load(path, fit=fit, **options)
 
 
 def test_second_load_reuses_the_cache_and_edits_refit(cache, tmp_path):
@@ -52,7 +56,7 @@ def test_second_load_reuses_the_cache_and_edits_refit(cache, tmp_path):
     assert edited.spheres_origin == "fitted" and sphere_cache.fit_count() == fits + 2
     assert not np.array_equal(edited.spheres.radii, first.spheres.radii)
 
-    other = load(path, fit=robots.FitParameters(sphere_cost=0.001))
+    other = load(path, fit=robots.FitParameters(tolerance=0.02, max_spheres=3, sphere_cost=0.001))
     assert other.spheres_origin == "fitted" and sphere_cache.fit_count() == fits + 3
     assert len(list(cache.glob("*.json"))) == 3
 

@@ -14,6 +14,9 @@ from robots.paths import share_dir
 from tests.robots.arm_urdf import ARM_URDF, write_arm
 from tests.robots.conftest import load_quietly, ur5_urdf
 
+FAST = robots.FitParameters(tolerance=0.02, max_spheres=3)
+"""A coarse sphere fit, for the tests of everything but the spheres."""
+
 
 def test_registered_names_still_return_one_object():
     assert robots.load("panda") is robots.load("panda")
@@ -61,7 +64,7 @@ def test_continuous_joint_is_an_unbounded_angle(arm):
 def test_home_is_the_middle_of_the_limits(arm):
     np.testing.assert_array_equal(arm.home, np.zeros(4))
     skewed = ARM_URDF.replace('lower="-2.4" upper="2.4"', 'lower="-1.0" upper="2.0"')
-    robot = load_quietly(write_arm(arm_dir(arm), skewed, "skewed.urdf"))
+    robot = load_quietly(write_arm(arm_dir(arm), skewed, "skewed.urdf"), fit=FAST)
     assert robot.home[2] == pytest.approx(0.5)
 
 
@@ -112,7 +115,7 @@ def test_sampled_pairs_drop_adjacent_links_and_keep_the_rest(arm):
 def test_a_pair_in_contact_at_home_is_dropped(tmp_path):
     # a big ball on the hand touches the upper arm (not adjacent) at home
     text = ARM_URDF.replace('<sphere radius="0.035"/>', '<sphere radius="0.3"/>')
-    robot = load_quietly(write_arm(tmp_path, text))
+    robot = load_quietly(write_arm(tmp_path, text), fit=FAST)
     reasons = {frozenset(row[:2]): row[2] for row in robot.dropped_pairs}
     assert reasons[frozenset(("upper_arm_0", "hand_0"))] == "in contact at home"
     assert frozenset(("upper_arm_0", "hand_0")) not in {frozenset(p) for p in robot.self_collision_pairs}
@@ -142,14 +145,14 @@ def _copy_wrist_mesh(target, name="wrist3.stl"):
 
 def test_meshes_resolve_relative_to_the_urdf(tmp_path):
     mesh = _copy_wrist_mesh(tmp_path / "meshes" / "wrist.stl")
-    robot = load_quietly(_mesh_arm(tmp_path, "meshes/wrist.stl"))
+    robot = load_quietly(_mesh_arm(tmp_path, "meshes/wrist.stl"), fit=FAST)
     assert str(mesh.resolve()) in {g.meshPath for g in robot.collision_model.geometryObjects}
 
 
 def test_meshes_resolve_through_package_dirs(tmp_path):
     mesh = _copy_wrist_mesh(tmp_path / "shared" / "my_arm" / "meshes" / "wrist.stl")
     path = _mesh_arm(tmp_path / "urdf", "package://my_arm/meshes/wrist.stl")
-    robot = load_quietly(path, package_dirs=[tmp_path / "shared"])
+    robot = load_quietly(path, package_dirs=[tmp_path / "shared"], fit=FAST)
     assert str(mesh.resolve()) in {g.meshPath for g in robot.collision_model.geometryObjects}
 
 
@@ -199,9 +202,9 @@ def test_missing_urdf_and_srdf_name_the_file(tmp_path, arm_path):
 
 def test_an_edited_urdf_loads_again(tmp_path):
     path = write_arm(tmp_path)
-    first = load_quietly(path)
+    first = load_quietly(path, fit=FAST)
     path.write_text(ARM_URDF.replace('velocity="2.5"', 'velocity="1.5"'))
-    second = load_quietly(path)
+    second = load_quietly(path, fit=FAST)
     assert second is not first and second.v_max[2] == 1.5
 
 
