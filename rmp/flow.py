@@ -1,9 +1,12 @@
-"""The RMP flow: push the state forward to every leaf, pull forces and metrics back, resolve at the root."""
+"""The RMP flow: push the state forward to every leaf, pull forces and metrics back, resolve at the root.
+
+The leaves may hang on user-defined :class:`rmp.maps.Node` maps, nodes on nodes: the flow is then a tree,
+and a map that several nodes or leaves take as input is computed once per step (the kinematics' memo).
+"""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -11,59 +14,10 @@ from rmp.algebra import Pullback, pullback
 from rmp.errors import InvalidGain, NonFiniteError
 from rmp.kinematics import Kinematics
 from rmp.leaves.base import Leaf
+from rmp.maps.node import Node
+from rmp.report import FlowReport, LeafReport, consumers, tree
 from rmp.resolvers.base import Problem
 from rmp.resolvers.deterministic import Deterministic
-
-
-@dataclass(frozen=True)
-class LeafReport:
-    """One leaf's pulled-back contribution at one state."""
-
-    name: str
-    tasks: int
-    f: np.ndarray
-    M: np.ndarray
-    qdd_alone: np.ndarray | None
-
-    @property
-    def force_norm(self) -> float:
-        """``|f_i|`` of the pulled-back force."""
-        return float(np.linalg.norm(self.f))
-
-    @property
-    def metric_trace(self) -> float:
-        """``tr(M_i)`` of the pulled-back metric."""
-        return float(np.trace(self.M))
-
-
-@dataclass(frozen=True)
-class FlowReport:
-    """Per-leaf contributions and the resolved command; ``print`` shows a table."""
-
-    leaves: list[LeafReport]
-    f: np.ndarray
-    M: np.ndarray
-    qdd: np.ndarray
-
-    @property
-    def dominant(self) -> str | None:
-        """Name of the leaf with the largest pulled-back metric trace.
-
-        The one the centroid listens to most.
-        """
-        active = [leaf for leaf in self.leaves if leaf.tasks]
-        return max(active, key=lambda leaf: leaf.metric_trace).name if active else None
-
-    def __str__(self) -> str:
-        total = sum(leaf.metric_trace for leaf in self.leaves) or 1.0
-        lines = [f"{'leaf':<24}{'tasks':>6}{'|f|':>12}{'tr(M)':>12}{'share':>8}"]
-        for leaf in self.leaves:
-            share = leaf.metric_trace / total
-            lines.append(
-                f"{leaf.name:<24}{leaf.tasks:>6}{leaf.force_norm:>12.4g}{leaf.metric_trace:>12.4g}{share:>8.1%}"
-            )
-        lines.append(f"qdd = {np.array2string(self.qdd, precision=3, suppress_small=True)} rad/s^2")
-        return "\n".join(lines)
 
 
 class Flow:
@@ -87,12 +41,37 @@ class Flow:
             self.add(leaf)
 
     def add(self, leaf: Leaf) -> Leaf:
-        """Bind ``leaf`` to the robot and add it; returns the leaf (so it can be kept for updates)."""
+        """Bind ``leaf`` to the robot and add it; returns the leaf (so it can be kept for updates).
+
+        A leaf on a :class:`rmp.maps.Node` has its chain computed once at the robot's home state (zero
+        velocity): a node whose ``psi``, ``J`` or ``J_dot`` returns a wrong shape or a non-finite value raises
+        here (:class:`~rmp.errors.ShapeError`, :class:`~rmp.errors.NonFiniteError`, naming the node), and the
+        leaf is not added.
+        """
         if not isinstance(leaf, Leaf):
             raise InvalidGain(f"Flow.add takes an rmp.leaves.Leaf, got {type(leaf).__name__}")
         leaf.bind(self.robot, self.kinematics)
+        if isinstance(leaf.map, Node):
+            self._probe(leaf)
         self.leaves.append(leaf)
+        self._share()
         return leaf
+
+    def _probe(self, leaf: Leaf) -> None:
+        """Compute the leaf's node chain at ``(home, 0)`` and let the leaf check the task it gets."""
+        try:
+            self.kinematics.compute(self.robot.home, np.zeros(self.kinematics.nv))
+            leaf.check_task(leaf.map.compute(self.kinematics))
+        except Exception as error:
+            error.add_note(f"(probing leaf {leaf.name!r} on its nodes at the robot's home state)")
+            raise
+
+    def _share(self) -> None:
+        """Route every built-in map that several users take through the per-step memo (nodes always are)."""
+        users = consumers(self.leaves)
+        for leaf in self.leaves:
+            if not isinstance(leaf.map, Node):
+                leaf.share_map(len(users[id(leaf.map)][1]) > 1)
 
     def leaf(self, name: str) -> Leaf:
         """Return the first leaf called ``name``.
@@ -129,7 +108,11 @@ class Flow:
         return qdd
 
     def evaluate(self, q: np.ndarray, v: np.ndarray) -> FlowReport:
-        """Per-leaf pulled-back ``(f_i, M_i)``, each leaf's own resolve where defined, and the command."""
+        """Per-leaf pulled-back ``(f_i, M_i)``, each leaf's own resolve where defined, and the command.
+
+        ``print`` the report for the tree: nodes and leaves indented under the maps they take, each row with
+        its pulled-back force norm, metric trace and share of the total trace (:mod:`rmp.report`).
+        """
         problem = self.pullback(q, v)
         reports = []
         for leaf in self.leaves:
@@ -141,7 +124,7 @@ class Flow:
                 alone = None
             reports.append(LeafReport(leaf.name, terms.task.count, pb.f, pb.M, alone))
         qdd = self.resolver.resolve(problem)
-        return FlowReport(reports, problem.f, problem.M, qdd)
+        return FlowReport(reports, problem.f, problem.M, qdd, tree(self.leaves, reports))
 
     def __repr__(self) -> str:
         return (

@@ -18,12 +18,17 @@ above are compiled too (:mod:`rmp.kernels.points`).
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pinocchio as pin
 
 from rmp.errors import FrameNotFound, NonFiniteError, ShapeError
 from rmp.kernels import points as kernels
 from rmp.kernels.checks import finite2
+
+#: step stamps, unique across every Kinematics object of the process
+_STAMPS = itertools.count(1)
 
 
 class Kinematics:
@@ -38,6 +43,7 @@ class Kinematics:
         dJ: its time derivative, shape ``(6, nv)``.
         Jt: ``J.T`` (nv, 6), the C-ordered view the compiled kernels take.
         dJt: ``dJ.T`` (nv, 6).
+        stamp: a number unique to the last :meth:`compute` (across every ``Kinematics`` object).
 
     """
 
@@ -60,6 +66,8 @@ class Kinematics:
         self._placements: np.ndarray | None = None
         self._chain = _chain(model)
         self._T = np.empty((model.njoints, 4, 4))
+        self.stamp = 0
+        self._memo: dict[int, tuple] = {}
 
     def compute(self, q: np.ndarray, v: np.ndarray) -> None:
         """Run the Pinocchio pass at ``(q, v)``.
@@ -80,6 +88,22 @@ class Kinematics:
         self.q, self.v = q, v
         pin.computeJointJacobiansTimeVariation(self.model, self.data, q, v)  # fills self.J, self.dJ
         self._placements = None
+        self.stamp = next(_STAMPS)
+        if self._memo:
+            self._memo.clear()
+
+    def task_state(self, task_map):
+        """``task_map.compute(self)``, computed once per step for each map object (identity decides).
+
+        A map shared by several nodes or leaves is computed by its first user; the others get the same
+        :class:`rmp.maps.TaskState` until the next :meth:`compute`.
+        """
+        hit = self._memo.get(id(task_map))
+        if hit is not None and hit[0] is task_map:
+            return hit[1]
+        state = task_map.compute(self)
+        self._memo[id(task_map)] = (task_map, state)
+        return state
 
     def joint_placements(self) -> np.ndarray:
         """World placements of every joint as homogeneous matrices ``(njoints, 4, 4)``.

@@ -9,6 +9,9 @@ shapes ``(m,)``, and returns ``a`` (m,) and ``M`` (m, m).
 A leaf with one task may be *stochastic*: its policy returns a distribution
 (:class:`rmp.distributions.Samples` or :class:`~rmp.distributions.Gaussian`) in place of ``a``. A policy may
 also return ``None``: the leaf is inactive at this state and contributes nothing.
+
+The task map may be a user-defined :class:`rmp.maps.Node` (a node of the RMP tree): a built-in leaf on a
+node has its policy's output shapes checked at every step (they are trusted only on the leaf's own map).
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from rmp.kernels.checks import finite2
 from rmp.kernels.pullback import accumulate
 from rmp.kinematics import Kinematics
 from rmp.maps.base import TaskMap, TaskState
+from rmp.maps.node import Node
 
 
 class LeafTerms(NamedTuple):
@@ -47,6 +51,8 @@ class Leaf:
     Args:
         task_map: the leaf's task map (see :mod:`rmp.maps`).
         weight: scalar weight ``w`` of the leaf in the centroid (>= 0).
+        name: this leaf's name in reports and errors (the class's family name by default); every built-in
+            leaf passes it through, e.g. ``rmp.leaves.Target(node, [0.1], name="hover")``.
         **params: overrides of :attr:`defaults`; an unknown name raises :class:`~rmp.errors.InvalidGain`
             listing the valid ones.
 
@@ -58,7 +64,9 @@ class Leaf:
     #: a stochastic leaf whose Gaussian covariance was validated once (skips the per-step PSD test)
     trusted_covariance: ClassVar[bool] = False
 
-    def __init__(self, task_map: TaskMap, weight: float = 1.0, **params: Any):
+    def __init__(self, task_map: TaskMap, weight: float = 1.0, name: str | None = None, **params: Any):
+        if name is not None:
+            self.name = str(name)
         self.map = task_map
         self.weight = float(weight)
         if not np.isfinite(self.weight) or self.weight < 0.0:
@@ -78,12 +86,33 @@ class Leaf:
         self.robot = None
         self.last: LeafTerms | None = None
         self._pullback_into = None
+        self._task = self._unbound
+        self._trusted = True
 
     def bind(self, robot, kinematics: Kinematics) -> None:
         """Attach the leaf to a robot (called by :meth:`rmp.Flow.add`)."""
         self.robot = robot
         self.map.bind(kinematics)
         self._pullback_into = getattr(self.map, "pullback_into", None)
+        self._task = self.map.compute
+        self._trusted = not isinstance(self.map, Node)
+
+    def share_map(self, shared: bool) -> None:
+        """Compute the map through the kinematics' per-step memo when other members of the tree use it too.
+
+        Called by :class:`rmp.Flow`; an unshared map is computed directly (no memo lookup).
+        """
+        task_map = self.map
+        self._task = (lambda kinematics: kinematics.task_state(task_map)) if shared else task_map.compute
+
+    def check_task(self, task: TaskState) -> None:
+        """Check that the leaf fits its map's task state (called once when a flow probes a node chain).
+
+        The base accepts any task; a leaf with fixed dimensions raises :class:`~rmp.errors.ShapeError`.
+        """
+
+    def _unbound(self, kinematics: Kinematics) -> TaskState:
+        raise InvalidGain(f"{self.name}: bind the leaf to a robot first (rmp.Flow.add does)")
 
     def policy(self, x: np.ndarray, xd: np.ndarray):
         """Return the desired task acceleration ``a`` and metric ``M`` at ``(x, x_dot)``."""
@@ -92,11 +121,11 @@ class Leaf:
     def evaluate(self, kinematics: Kinematics) -> LeafTerms:
         """Compute the task state and the policy at the kinematics' state.
 
-        Built-in (vectorized) leaves are trusted to return the documented shapes; the root resolve still
-        rejects non-finite values. A user leaf's outputs are checked for shape and finiteness here, naming the
-        leaf.
+        Built-in (vectorized) leaves are trusted to return the documented shapes on their own maps; the root
+        resolve still rejects non-finite values. A user leaf's outputs, and any leaf's on a
+        :class:`rmp.maps.Node`, are checked for shape and finiteness here, naming the leaf.
         """
-        task = self.map.compute(kinematics)
+        task = self._task(kinematics)
         P, m = task.x.shape
         if P == 0:
             terms = self._inactive(task)
@@ -104,7 +133,7 @@ class Leaf:
             out = self.policy(task.x, task.xd)
             if out is None:
                 terms = self._inactive(task)
-            elif type(out[0]) is np.ndarray and out[0].ndim == 2:  # the common case, first
+            elif type(out[0]) is np.ndarray and out[0].ndim == 2 and self._trusted:  # the common case
                 terms = LeafTerms(task, out[0], out[1])
             elif isinstance(out[0], Samples | Gaussian):
                 terms = self._stochastic(task, out, P, m)
@@ -112,6 +141,8 @@ class Leaf:
                 a, M = out
                 if m == 1 and a.ndim == 1:
                     a, M = a[:, None], M[:, None, None]
+                if not self._trusted:
+                    a, M = self._check(a, M, P, m)
                 terms = LeafTerms(task, a, M)
         else:
             rows = [self.policy(task.x[p], task.xd[p]) for p in range(P)]

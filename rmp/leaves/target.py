@@ -10,6 +10,7 @@ from rmp.errors import ShapeError
 from rmp.kernels.jit import njit
 from rmp.leaves.base import Leaf
 from rmp.maps.frame_position import FramePosition
+from rmp.maps.node import Node
 
 
 class Target(Leaf):
@@ -27,6 +28,9 @@ class Target(Leaf):
       ``l_alpha = metric_alpha_length_scale``, ``alpha_min = min_metric_alpha``,
       ``b = proximity_metric_boost_scalar``, ``l_b = proximity_metric_boost_length_scale``): directional far
       from the goal, isotropic and boosted near it.
+
+    ``frame`` may also be a single-task :class:`rmp.maps.Node` of any dimension ``m``: the same policy then
+    drives the node's output to ``position`` (m,).
     """
 
     name = "target_rmp"
@@ -43,16 +47,27 @@ class Target(Leaf):
         "proximity_metric_boost_length_scale": 0.02,
     }
 
-    def __init__(self, frame: str, position, weight: float = 1.0, offset=(0.0, 0.0, 0.0), **params):
-        super().__init__(FramePosition(frame, offset), weight, **params)
+    def __init__(self, frame: str | Node, position, weight: float = 1.0, offset=(0.0, 0.0, 0.0), **params):
+        on_node = isinstance(frame, Node)
+        super().__init__(frame if on_node else FramePosition(frame, offset), weight, **params)
+        self._dim = None if on_node else 3
         self.set_target(position)
 
     def set_target(self, position) -> None:
-        """Move the goal to ``position`` (3,) [m]."""
-        position = np.asarray(position, dtype=float)
-        if position.shape != (3,):
-            raise ShapeError("Target.position", (3,), position.shape)
+        """Move the goal to ``position`` (3,) [m] (on a node, its output dimension)."""
+        position = np.atleast_1d(np.asarray(position, dtype=float))
+        expected = (self._dim or position.size,)
+        if position.shape != expected:
+            raise ShapeError("Target.position", expected, position.shape)
         self.position = position
+
+    def check_task(self, task) -> None:
+        """On a node: one task whose dimension is the goal's."""
+        if task.count != 1 or task.x.shape[1] != self.position.size:
+            raise ShapeError(
+                f"{self.name} on {self.map!r}: task (P, m)", (1, self.position.size), task.x.shape
+            )
+        self._dim = task.x.shape[1]
 
     def policy(self, x: np.ndarray, xd: np.ndarray):
         """Soft-normalized attractor with a distance-dependent metric (see the class docstring)."""

@@ -1,13 +1,17 @@
 """Task maps.
 
 Each returns stacked task values, velocities, Jacobians and ``Jdot q_dot`` (a :class:`TaskState`).
+A :class:`Node` is a user-defined map on another map's output (the nodes of the RMP tree), and
+:func:`check` compares a node's derivatives with finite differences.
 """
 
 from rmp.maps.base import TaskMap, TaskState, empty_state
+from rmp.maps.check import NodeCheck, check
 from rmp.maps.coal_distance import GeometryPairDistance
 from rmp.maps.frame_axis import FrameAxes
 from rmp.maps.frame_position import FramePosition
 from rmp.maps.joints import JointLimitDistance, JointSpace
+from rmp.maps.node import Node
 from rmp.maps.sphere_distance import SphereObstacleDistance
 
 __all__ = [
@@ -16,8 +20,11 @@ __all__ = [
     "GeometryPairDistance",
     "JointLimitDistance",
     "JointSpace",
+    "Node",
+    "NodeCheck",
     "SphereObstacleDistance",
     "TaskMap",
     "TaskState",
+    "check",
     "empty_state",
 ]
