@@ -6,6 +6,7 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import rmp
 
@@ -61,3 +62,23 @@ def test_python_examples_run():
     exec(compile(block, "README.md", "exec"), namespace)
     flow, robot = namespace["flow"], namespace["robot"]
     assert flow.step(robot.home, 0 * robot.home).shape == (robot.nv,)
+
+
+def test_tree_example_keeps_the_tool_above_the_tilted_table(capsys):
+    namespace: dict = {}
+    exec(compile(code_block_after("<!-- tree-example -->"), "README.md", "exec"), namespace)
+    printed = capsys.readouterr().out
+    assert "└─ tool_height (node, 1-D)" in printed and "   └─ above_table" in printed
+    shown = re.search(r"shows the tree.*?```\n(.*?)```", README, re.S).group(1).splitlines()
+    labels = [line[:32].rstrip() for line in printed.splitlines()[:-1]]
+    assert labels == [line[:32].rstrip() for line in shown[:-1]]  # the README shows what the code prints
+    flow, robot, height = namespace["flow"], namespace["robot"], namespace["height"]
+    q, v, lowest = robot.home.copy(), np.zeros(robot.nv), np.inf
+    for _ in range(2000):
+        qdd = flow.step(q, v)
+        v += qdd * 0.001
+        q += v * 0.001
+        lowest = min(lowest, float(height.last.x[0, 0]))
+    tool = flow.leaves[0].last.task.x[0]
+    assert lowest > 0.01  # above the table all along, though the target lies under it
+    assert height.last.x[0, 0] == pytest.approx(namespace["normal"] @ (tool - namespace["corner"]), abs=1e-12)
