@@ -89,8 +89,6 @@ class Kinematics:
         pin.computeJointJacobiansTimeVariation(self.model, self.data, q, v)  # fills self.J, self.dJ
         self._placements = None
         self.stamp = next(_STAMPS)
-        if self._memo:
-            self._memo.clear()
 
     def task_state(self, task_map):
         """``task_map.compute(self)``, computed once per step for each map object (identity decides).
@@ -99,10 +97,10 @@ class Kinematics:
         :class:`rmp.maps.TaskState` until the next :meth:`compute`.
         """
         hit = self._memo.get(id(task_map))
-        if hit is not None and hit[0] is task_map:
-            return hit[1]
+        if hit is not None and hit[0] is task_map and hit[1] == self.stamp:
+            return hit[2]
         state = task_map.compute(self)
-        self._memo[id(task_map)] = (task_map, state)
+        self._memo[id(task_map)] = (task_map, self.stamp, state)
         return state
 
     def joint_placements(self) -> np.ndarray:
