@@ -3,6 +3,9 @@
 Cases:
 - ``kinematics``: Pinocchio's kinematics pass alone (the floor every step pays);
 - ``reach``: target + joint limits + damping;
+- ``reach_node`` / ``reach_node_fd``: ``reach`` + a barrier leaf on a user :class:`rmp.maps.Node` (the tool's
+  height over a tilted table, ``psi`` and ``J`` in numpy), with ``J_dot`` given / left to the default
+  difference of ``J``: what one user node costs;
 - ``reach_avoid``: ``reach`` + collision avoidance of all control spheres against N sphere obstacles
   (N = 5 is the headline case; the obstacle sweep gives the cost per added obstacle);
 - ``wasserstein_S``: ``reach_avoid`` with 5 obstacles where S leaves are stochastic (exploration noise on the
@@ -86,6 +89,22 @@ def reach_flow(robot, resolver, obstacles: int | None):
     return rmp.Flow(robot, resolver=resolver, leaves=leaves)
 
 
+def node_flow(robot, resolver, default_jdot: bool = False):
+    """``reach`` plus a barrier on a 1-D user node: the tool's height over a table tilted by 15 degrees."""
+    normal = np.array([0.0, -np.sin(0.26), np.cos(0.26)])
+    corner = np.array([0.5, 0.0, 0.2])
+    height = rmp.maps.Node(
+        rmp.maps.FramePosition(robot.ee_frame),
+        lambda x: normal @ (x - corner),
+        lambda x: normal[None, :],
+        None if default_jdot else (lambda x, xd: np.zeros((1, 3))),
+        name="tool_height",
+    )
+    flow = reach_flow(robot, resolver, None)
+    flow.add(rmp.leaves.DistancePolicy(height, name="above_table"))
+    return flow
+
+
 RESOLVER_FACTORIES: dict[str, Callable[[], object]] = {
     "deterministic": rmp.Deterministic,
     "constrained": lambda: rmp.Constrained(dt=0.001),
@@ -118,6 +137,9 @@ def run(calls: int = 2000, resolvers: Iterable[str] = tuple(RESOLVER_FACTORIES),
     for name in resolvers:
         flow = reach_flow(robot, RESOLVER_FACTORIES[name](), None)
         yield BenchRow("reach", name, 0, *time_calls(lambda i, f=flow: f.step(qs[i % n], vs[i % n]), calls))
+        for case, default_jdot in (("reach_node", False), ("reach_node_fd", True)):
+            flow = node_flow(robot, RESOLVER_FACTORIES[name](), default_jdot)
+            yield BenchRow(case, name, 0, *time_calls(lambda i, f=flow: f.step(qs[i % n], vs[i % n]), calls))
         for count in counts:
             flow = reach_flow(robot, RESOLVER_FACTORIES[name](), count)
             stats = time_calls(lambda i, f=flow: f.step(qs[i % n], vs[i % n]), calls)

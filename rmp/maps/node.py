@@ -41,14 +41,22 @@ def directional_curvature(J: Callable[[np.ndarray], np.ndarray], x: np.ndarray, 
     ``max(1, |x|)``, so the result is accurate to ``1e-6`` relative unless ``J`` changes by more than
     its own size over ``1e-3 max(1, |x|)``. Exact (zero) for a constant ``J`` and for ``x_dot = 0``.
     """
+    D, scale = jacobian_difference(J, x, xd)
+    return D @ xd * scale
+
+
+def jacobian_difference(J: Callable[[np.ndarray], np.ndarray], x: np.ndarray, xd: np.ndarray, J_x=None):
+    """``(D, s)`` with ``J_dot x_dot ~= s D x_dot``: ``D = J(x + h u) - J(x - h u)``, ``s = |x_dot| / (2 h)``.
+
+    See :func:`directional_curvature`; at ``x_dot = 0``, ``D = J(x)`` (``J_x`` if given) and ``s = 0``.
+    """
     speed = math.sqrt(float(xd @ xd))
     if speed == 0.0:
-        return np.zeros(np.shape(J(x))[0])
+        return (np.asarray(J(x), dtype=float) if J_x is None else J_x), 0.0
     h = CURVATURE_STEP * max(1.0, math.sqrt(float(x @ x)))
     u = xd * (h / speed)
     forward = np.asarray(J(x + u), dtype=float)
-    backward = np.asarray(J(x - u), dtype=float)
-    return (forward - backward) @ xd * (speed / (2.0 * h))
+    return forward - np.asarray(J(x - u), dtype=float), speed / (2.0 * h)
 
 
 class Node:
@@ -140,14 +148,15 @@ class Node:
             nv = parent.J.shape[2]
             return TaskState(np.zeros((0, m)), np.zeros((0, m)), np.zeros((0, m, nv)), np.zeros((0, m)))
         if P == 1:  # the common case: no stacking
-            y, Jn, c = self._task(parent.x[0], parent.xd[0], m_in)
-            y, Jn, c = y[None], Jn[None], c[None]
+            y, Jn, D, scale = self._task(parent.x[0], parent.xd[0], m_in)
+            y, Jn, D, scale = y[None], Jn[None], D[None], np.array([scale])
         else:
             rows = [self._task(parent.x[p], parent.xd[p], m_in) for p in range(P)]
             y = np.array([r[0] for r in rows])
             Jn = np.array([r[1] for r in rows])
-            c = np.array([r[2] for r in rows])
-        xd, J, Jdv, status = chain_rule(y, Jn, c, parent.xd, parent.J, parent.Jdv)
+            D = np.array([r[2] for r in rows])
+            scale = np.array([r[3] for r in rows])
+        xd, J, Jdv, status = chain_rule(y, Jn, D, scale, parent.xd, parent.J, parent.Jdv)
         if status:
             p, what = divmod(status - 1, 4)
             raise NonFiniteError(
@@ -156,7 +165,7 @@ class Node:
         return TaskState(y, xd, J, Jdv)
 
     def _task(self, x: np.ndarray, xd: np.ndarray, m_in: int):
-        """``(psi(x), J(x), J_dot(x, x_dot) x_dot)`` of one task, with their shapes checked."""
+        """``(psi(x), J(x), D, s)`` of one task, shapes checked; ``J_dot x_dot = s D x_dot``."""
         y = np.asarray(self.psi(x), dtype=float)
         if y.ndim == 0:
             y = y.reshape(1)
@@ -171,14 +180,15 @@ class Node:
         if Jn.shape != (m, m_in):
             raise ShapeError(f"node {self.name!r}: J(x) (m_out, m_in)", (m, m_in), Jn.shape)
         if self.J_dot is None:
-            c = directional_curvature(self.J, x, xd)
+            D, scale = jacobian_difference(self.J, x, xd, Jn)
+            if D.shape != (m, m_in):
+                raise ShapeError(f"node {self.name!r}: J(x) near x (m_out, m_in)", (m, m_in), D.shape)
         else:
-            Jd = np.asarray(self.J_dot(x, xd), dtype=float)
-            if Jd.shape != (m, m_in):
-                raise ShapeError(f"node {self.name!r}: J_dot(x, x_dot) (m_out, m_in)", (m, m_in), Jd.shape)
-            c = Jd @ xd
+            D, scale = np.asarray(self.J_dot(x, xd), dtype=float), 1.0
+            if D.shape != (m, m_in):
+                raise ShapeError(f"node {self.name!r}: J_dot(x, x_dot) (m_out, m_in)", (m, m_in), D.shape)
         self.dim = m
-        return y, Jn, c
+        return y, Jn, D, scale
 
     def __repr__(self) -> str:
         dim = "?" if self.dim is None else self.dim
@@ -189,13 +199,14 @@ _WHAT = ("psi(x)", "J(x)", "J_dot(x, x_dot) x_dot", "the chained task state")
 
 
 @njit
-def chain_rule(y, Jn, c, xd_in, J_in, jdv_in):
-    """The node's ``x_dot = J x_dot_in``, ``J = J J_in``, ``Jdot q_dot = J c_in + c`` for ``P`` tasks.
+def chain_rule(y, Jn, D, scale, xd_in, J_in, jdv_in):
+    """The node's ``x_dot = J x_dot_in``, ``J = J J_in``, ``Jdot q_dot = J c_in + s D x_dot_in`` for P tasks.
 
-    Shapes: ``y`` (P, m), ``Jn`` (P, m, k), ``c`` (P, m), ``xd_in`` (P, k), ``J_in`` (P, k, nv), ``jdv_in``
-    (P, k). Returns ``(x_dot (P, m), J (P, m, nv), Jdot_v (P, m), status)``; ``status`` is 0 when every
-    entry is finite, else ``1 + 4 p + w`` for the first task ``p`` with a non-finite ``psi`` (``w = 0``),
-    ``J`` (1), ``c`` (2) or chained result (3).
+    Shapes: ``y`` (P, m), ``Jn`` and ``D`` (P, m, k), ``scale`` (P,), ``xd_in`` (P, k), ``J_in`` (P, k, nv),
+    ``jdv_in`` (P, k); ``s D`` is ``J_dot`` (given, ``s = 1``) or the scaled difference of ``J``
+    (:func:`jacobian_difference`). Returns ``(x_dot (P, m), J (P, m, nv), Jdot_v (P, m), status)``;
+    ``status`` is 0 when every entry is finite, else ``1 + 4 p + w`` for the first task ``p`` with a
+    non-finite ``psi`` (``w = 0``), ``J`` (1), ``J_dot x_dot`` (2) or chained result (3).
     """
     P, m, k = Jn.shape
     nv = J_in.shape[2]
@@ -207,9 +218,13 @@ def chain_rule(y, Jn, c, xd_in, J_in, jdv_in):
             for j in range(k):
                 if not math.isfinite(Jn[p, i, j]):
                     return xd, J, jdv, 2 + 4 * p
-            if not math.isfinite(c[p, i]):
+            c = 0.0
+            for j in range(k):
+                c += D[p, i, j] * xd_in[p, j]
+            c *= scale[p]
+            if not math.isfinite(c):
                 return xd, J, jdv, 3 + 4 * p
-            s, t = 0.0, c[p, i]
+            s, t = 0.0, c
             for j in range(k):
                 s += Jn[p, i, j] * xd_in[p, j]
                 t += Jn[p, i, j] * jdv_in[p, j]

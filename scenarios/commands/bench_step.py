@@ -12,7 +12,9 @@ def register(subparsers) -> None:
         "step",
         help="time flow.step on the Panda (per-step microseconds, scaling with obstacles)",
         description=(
-            "Time flow.step on the Panda: target + joint limits + damping ('reach'), plus collision "
+            "Time flow.step on the Panda: target + joint limits + damping ('reach'); 'reach' plus a barrier "
+            "on a user node, with J_dot given and by its default difference ('reach_node', 'reach_node_fd'); "
+            "'reach' plus collision "
             "avoidance of every control sphere against 1, 5, 10, 20 and 50 sphere obstacles ('reach_avoid'), "
             "with each resolver; Pinocchio's kinematics pass alone ('kinematics') as the floor; and the "
             "Wasserstein resolver with 1, 2 and 4 stochastic leaves and K = 16, 32, 64 samples "

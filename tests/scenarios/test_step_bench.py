@@ -17,6 +17,7 @@ def test_bench_step_json_lists_every_case(capsys):
     assert ("kinematics", "-", 0) in cases
     for resolver in ("deterministic", "constrained"):
         assert ("reach", resolver, 0) in cases
+        assert {("reach_node", resolver, 0), ("reach_node_fd", resolver, 0)} <= cases
         assert {("reach_avoid", resolver, n) for n in OBSTACLE_COUNTS} <= cases
     assert {(f"wasserstein_{s}", "wasserstein", k) for s in STOCHASTIC_COUNTS for k in SAMPLE_COUNTS} <= cases
 
