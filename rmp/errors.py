@@ -41,5 +41,9 @@ class InvalidGain(RmpError, ValueError):
     """A leaf or resolver parameter outside its allowed range."""
 
 
+class InvalidNode(RmpError, TypeError):
+    """A :class:`rmp.maps.Node` built on something that is not a task map, or from non-functions."""
+
+
 class InfeasibleError(RmpError):
     """A constrained resolve whose QP has no solution."""

@@ -57,6 +57,10 @@ class Noisy(Leaf):
             return None
         return Gaussian(np.asarray(out[0], dtype=float).reshape(-1), self.covariance, self.factor), out[1]
 
+    def check_task(self, task) -> None:
+        """Let the wrapped leaf check the task it gets (on a node)."""
+        self.inner.check_task(task)
+
     def set_target(self, *args, **kwargs) -> None:
         """Forward to the wrapped leaf."""
         self.inner.set_target(*args, **kwargs)

@@ -80,8 +80,10 @@ def check(node: Node, q, v, robot=None, tolerance: float = TOLERANCE) -> NodeChe
         node: the node to check.
         q: configuration (nq,) [rad].
         v: velocity (nv,) [rad/s].
-        robot: the robot (or its Pinocchio model) to bind the chain to; by default the kinematics of the flow
-            the node was added to.
+        robot: the robot (or its Pinocchio model); by default the model of the flow the node was added to.
+            The chain is bound to a kinematics object of the check's own, so a flow's state and its leaves'
+            last terms are left as they were (the flow keeps working: maps take the kinematics they are
+            given at each step).
         tolerance: the bound of the result's ``ok``.
 
     Returns:
@@ -94,14 +96,15 @@ def check(node: Node, q, v, robot=None, tolerance: float = TOLERANCE) -> NodeChe
     if not isinstance(node, Node):
         raise InvalidGain(f"rmp.maps.check takes an rmp.maps.Node, got {type(node).__name__}")
     if robot is not None:
-        kinematics = Kinematics(getattr(robot, "model", robot))
-        node.bind(kinematics)
+        model = getattr(robot, "model", robot)
+    elif getattr(node, "kinematics", None) is not None:
+        model = node.kinematics.model
     else:
-        kinematics = getattr(node, "kinematics", None)
-        if kinematics is None:
-            raise InvalidGain(
-                f"node {node.name!r} is not bound to a robot: add a leaf on it to a flow, or pass robot="
-            )
+        raise InvalidGain(
+            f"node {node.name!r} is not bound to a robot: add a leaf on it to a flow, or pass robot="
+        )
+    kinematics = Kinematics(model)  # its own: the flow's state and last terms stay as they were
+    node.bind(kinematics)
     q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
     kinematics.compute(q, v)
     parent = kinematics.task_state(node.parent)
@@ -176,10 +179,7 @@ def _chain_errors(node: Node, kinematics: Kinematics, q: np.ndarray, v: np.ndarr
         reference_J = np.stack(columns, axis=-1)
         J_along_v = sum(w * at(s * h * v)[1] for s, w in _STENCIL) / h
     except ValueError:  # stacked task count changed between the samples
-        kinematics.compute(q, v)
         return float("nan"), float("nan")
-    kinematics.compute(q, v)  # leave the kinematics at the checked state
-    node.compute(kinematics)
     if reference_J.shape != J0.shape:
         return float("nan"), float("nan")
     return _error(J0, reference_J), _error(jdv0, np.einsum("pmn,n->pm", J_along_v, v))

@@ -20,7 +20,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from rmp.errors import NonFiniteError, ShapeError
+from rmp.errors import InvalidNode, NonFiniteError, ShapeError
 from rmp.kernels.jit import njit
 from rmp.kinematics import Kinematics
 from rmp.maps.base import TaskMap, TaskState
@@ -75,6 +75,7 @@ class Node:
         name: shown in reports and error messages; ``psi``'s own name by default.
 
     Raises:
+        rmp.errors.InvalidNode: if ``parent`` is not a task map or ``psi``, ``J``, ``J_dot`` not functions.
         rmp.errors.ShapeError: (when computed) ``psi``, ``J`` or ``J_dot`` returned a wrong shape.
         rmp.errors.NonFiniteError: (when computed) one of them returned NaN or infinity.
 
@@ -96,13 +97,13 @@ class Node:
     ):
         for label, fn in (("psi", psi), ("J", J)):
             if not callable(fn):
-                raise TypeError(f"Node {label} must be a function of x, got {type(fn).__name__}")
+                raise InvalidNode(f"Node {label} must be a function of x, got {type(fn).__name__}")
         if J_dot is not None and not callable(J_dot):
-            raise TypeError(
+            raise InvalidNode(
                 f"Node J_dot must be a function of (x, x_dot) or None, got {type(J_dot).__name__}"
             )
         if not callable(getattr(parent, "compute", None)):
-            raise TypeError(
+            raise InvalidNode(
                 f"Node parent must be a task map (with bind and compute), got {type(parent).__name__}"
             )
         self.parent = parent

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import rmp
-from rmp.errors import InvalidGain, NonFiniteError, ShapeError
+from rmp.errors import InvalidGain, InvalidNode, NonFiniteError, RmpError, ShapeError
 from rmp.maps import FramePosition, Node
 from tests.conftest import load_robot, random_state
 
@@ -226,6 +226,8 @@ def test_built_in_leaves_on_nodes_check_dimensions(panda):
     target = flow.add(rmp.leaves.Target(planar, [0.4, 0.1]))
     with pytest.raises(ShapeError, match="Target.position"):
         target.set_target([0.1, 0.2, 0.3])
+    with pytest.raises(ShapeError, match="target_rmp"):  # also through a wrapper
+        flow.add(rmp.leaves.Noisy(rmp.leaves.Target(planar, [0.4]), 0.1))
     # a 1-D barrier policy on a 2-D node: its output shapes are checked at each step, naming the leaf
     flow.add(rmp.leaves.DistancePolicy(planar, name="barrier"))
     with pytest.raises(ShapeError, match="barrier: policy acceleration"):
@@ -233,12 +235,25 @@ def test_built_in_leaves_on_nodes_check_dimensions(panda):
 
 
 def test_node_arguments_are_checked():
-    with pytest.raises(TypeError, match="psi"):
-        Node(FramePosition("tool"), 1.0, good_J)
-    with pytest.raises(TypeError, match="parent"):
-        Node("tool", good_psi, good_J)
-    with pytest.raises(TypeError, match="J_dot"):
-        Node(FramePosition("tool"), good_psi, good_J, J_dot=np.zeros((1, 3)))
+    for kwargs, part in (
+        (dict(parent=FramePosition("tool"), psi=1.0, J=good_J), "psi"),
+        (dict(parent="tool", psi=good_psi, J=good_J), "parent"),
+        (dict(parent=FramePosition("tool"), psi=good_psi, J=good_J, J_dot=np.zeros((1, 3))), "J_dot"),
+    ):
+        with pytest.raises(InvalidNode, match=part) as info:
+            Node(**kwargs)
+        assert isinstance(info.value, RmpError) and isinstance(info.value, TypeError)
+
+
+def test_check_leaves_the_flow_as_it_was(panda):
+    node = Node(FramePosition(panda.ee_frame), good_psi, good_J, name="z")
+    flow = rmp.Flow(panda, leaves=[rmp.leaves.Target(node, [0.4]), rmp.leaves.Damping()])
+    q, v = random_state(panda, np.random.default_rng(6))
+    qdd = flow.step(q, v)
+    before = flow.leaves[0].last.task.x.copy()
+    assert rmp.maps.check(node, panda.home, np.ones(panda.nv)).ok
+    np.testing.assert_array_equal(flow.leaves[0].last.task.x, before)
+    np.testing.assert_array_equal(flow.step(q, v), qdd)
 
 
 # ---- the printed tree ---------------------------------------------------------------------------------
