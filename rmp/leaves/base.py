@@ -102,8 +102,10 @@ class Leaf:
 
         Called by :class:`rmp.Flow`; an unshared map is computed directly (no memo lookup).
         """
-        task_map = self.map
-        self._task = (lambda kinematics: kinematics.task_state(task_map)) if shared else task_map.compute
+        self._task = self._shared_task if shared else self.map.compute
+
+    def _shared_task(self, kinematics: Kinematics) -> TaskState:
+        return kinematics.task_state(self.map)
 
     def check_task(self, task: TaskState) -> None:
         """Check that the leaf fits its map's task state (called once when a flow probes a node chain).
