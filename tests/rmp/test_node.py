@@ -171,7 +171,7 @@ def parent_states(draw):
     return rmp.maps.TaskState(x, xd, J, jdv), draw(st.integers(0, 2**16))
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)
 @given(parent_states())
 def test_chain_rule_property(case):
     state, seed = case
@@ -187,7 +187,7 @@ def test_chain_rule_property(case):
         np.testing.assert_allclose(out.Jdv[p], expected, atol=1e-11)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200, deadline=None, derandomize=True)
 @given(
     st.integers(1, 6),
     st.integers(0, 2**16),
