@@ -13,6 +13,8 @@ Damping(...)
 from rmp import centroids, distributions, errors, leaves, maps
 from rmp.algebra import Pullback, Rmp, pullback, regularized_solve
 from rmp.flow import Flow, FlowReport
+from rmp.geometry.mesh import Mesh
+from rmp.geometry.point_cloud import PointCloud
 from rmp.geometry.primitives import Box, Capsule, Plane, Primitive, Sphere
 from rmp.kinematics import Kinematics
 from rmp.resolvers import RESOLVERS, Constrained, Deterministic, Problem, Sampled, Wasserstein, make_resolver
@@ -26,7 +28,9 @@ __all__ = [
     "Flow",
     "FlowReport",
     "Kinematics",
+    "Mesh",
     "Plane",
+    "PointCloud",
     "Primitive",
     "Problem",
     "Pullback",

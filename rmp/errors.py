@@ -43,3 +43,17 @@ class InvalidGain(RmpError, ValueError):
 
 class InfeasibleError(RmpError):
     """A constrained resolve whose QP has no solution."""
+
+
+class GeometryFileError(RmpError, ValueError):
+    """A mesh or point-cloud file that cannot be used: missing, empty, malformed, no faces, unknown format.
+
+    Attributes:
+        path: the file as given.
+        reason: what is wrong with it.
+
+    """
+
+    def __init__(self, path, reason: str):
+        self.path, self.reason = str(path), reason
+        super().__init__(f"{self.path}: {reason}")

@@ -48,6 +48,7 @@ import pinocchio as pin
 
 from rmp.geometry.primitives import Box, Capsule, Plane, Sphere
 from robots.errors import RobotError
+from robots.mujoco_meshes import add_field_geoms
 from robots.robot import Robot
 
 EE_SITE = "ee"
@@ -58,6 +59,8 @@ OBSTACLE_PREFIX = "obstacle_"
 """Obstacle ``i`` is the geom (and body) ``f"{OBSTACLE_PREFIX}{i}"``."""
 ROBOT_BIT = 1
 """Collision bit shared by robot geoms (contype) and floor/obstacle geoms (conaffinity)."""
+OBSTACLE_GROUP = 2
+"""Geom group of the obstacles (robot and floor are group 0): what depth cameras render."""
 
 ROBOT_RGBA = (0.85, 0.85, 0.88, 1.0)
 OBSTACLE_RGBA = (0.85, 0.25, 0.2, 0.6)
@@ -291,6 +294,11 @@ def add_obstacle(spec: mujoco.MjSpec, index: int, obstacle, mocap: bool) -> None
     body.mocap = mocap
     body.pos = position
     body.quat = matrix_to_quat(rotation)
+    if hasattr(obstacle, "field_query"):  # a mesh or a point cloud (robots.mujoco_meshes)
+        for geom in add_field_geoms(spec, body, obstacle_name(index), obstacle, OBSTACLE_RGBA):
+            detection_only(geom)
+            geom.group = OBSTACLE_GROUP
+        return
     geom = body.add_geom()
     geom.name = obstacle_name(index)
     geom.rgba = MOVING_RGBA if mocap else OBSTACLE_RGBA
@@ -316,6 +324,7 @@ def add_obstacle(spec: mujoco.MjSpec, index: int, obstacle, mocap: bool) -> None
             f"obstacle {index} is a {type(obstacle).__name__}; valid types: Sphere, Box, Capsule, Plane"
         )
     detection_only(geom)
+    geom.group = OBSTACLE_GROUP
 
 
 def detection_only(geom) -> None:
@@ -355,6 +364,8 @@ def obstacle_pose(obstacle) -> tuple[np.ndarray, np.ndarray]:
         return np.asarray(obstacle.position, float), rotation_z_to(obstacle.normal)
     if isinstance(obstacle, Sphere):
         return np.asarray(obstacle.center, float), np.eye(3)
+    if hasattr(obstacle, "field_query"):  # meshes and clouds are in world coordinates
+        return np.zeros(3), np.eye(3)
     raise ObstacleError(
         f"a {type(obstacle).__name__} is not an obstacle; valid types: Sphere, Box, Capsule, Plane"
     )

@@ -3,8 +3,11 @@
 The flow always has, in this order: ``target_rmp`` (the tool position), ``axis_target_rmp`` (only if a target
 asks for an orientation), ``cspace_target_rmp`` (posture: the start configuration), ``joint_limit_rmp``,
 ``joint_velocity_cap_rmp``, ``damping_rmp``, ``collision_rmp`` (only with obstacles) and
-``self_collision_rmp``; then ``detour_rmp`` (only with obstacles, when the resolver is stochastic or the
+``self_collision_rmp``; then ``detour_rmp`` (only with primitive obstacles, when the resolver is stochastic or the
 scenario has a ``[leaves.detour_rmp]`` table). ``[leaves.NAME]`` tables override their parameters.
+
+With ``[[cameras]]`` the collision leaf starts without obstacles: it gets the point cloud of each depth image
+(:mod:`scenarios.cameras`), never the obstacles themselves.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ import numpy as np
 
 import robots
 from scenarios.errors import ScenarioError
-from scenarios.obstacles import ObstacleMotion, build_primitive, rpy_matrix
+from scenarios.obstacles import ObstacleMotion, build_obstacle, rpy_matrix
 from scenarios.schema import Scenario, TargetSpec
 
 #: resolvers that make use of stochastic leaves: with them the flow gets the detour leaf
@@ -180,16 +183,18 @@ def build_flow(scenario: Scenario, *, resolver: str | None = None, seed: int | N
     flow.add(_leaf(scenario, "joint_limit_rmp", leaves.JointLimits))
     flow.add(_leaf(scenario, "joint_velocity_cap_rmp", leaves.JointVelocityCap))
     flow.add(_leaf(scenario, "damping_rmp", leaves.Damping))
-    obstacles = [build_primitive(spec) for spec in scenario.obstacles]
+    obstacles = [build_obstacle(spec, scenario.source_dir or ".") for spec in scenario.obstacles]
+    known = [] if scenario.cameras else obstacles  # with cameras the flow sees only their clouds
     collision_leaf = None
     if obstacles:
-        collision_leaf = _leaf(scenario, "collision_rmp", leaves.CollisionAvoidance, obstacles)
+        collision_leaf = _leaf(scenario, "collision_rmp", leaves.CollisionAvoidance, known)
         flow.add(collision_leaf)
     flow.add(_leaf(scenario, "self_collision_rmp", leaves.SelfCollisionAvoidance))
     detour_leaf = None
-    if obstacles and ("detour_rmp" in scenario.leaves or resolver_name in STOCHASTIC_RESOLVERS):
+    primitives = [ob for ob in known if isinstance(ob, rmp.Primitive)]
+    if primitives and ("detour_rmp" in scenario.leaves or resolver_name in STOCHASTIC_RESOLVERS):
         detour_leaf = _leaf(
-            scenario, "detour_rmp", leaves.Detour, robot.ee_frame, goals[0].position, obstacles, seed=seed
+            scenario, "detour_rmp", leaves.Detour, robot.ee_frame, goals[0].position, primitives, seed=seed
         )
         flow.add(detour_leaf)
     motions = {i: ObstacleMotion.of(spec) for i, spec in enumerate(scenario.obstacles) if spec.motion}

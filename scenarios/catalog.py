@@ -69,3 +69,12 @@ def read_source(source: str | Path) -> tuple[str, str]:
             reason = error.strerror if isinstance(error, OSError) and error.strerror else str(error)
             raise ScenarioError(text, None, f"cannot read file: {reason}") from None
     return builtin_text(text), f"{text}.toml (built-in)"
+
+
+def source_folder(source: str | Path) -> Path:
+    """The folder that files named in scenario ``source`` are relative to (``builtin/`` for a built-in)."""
+    text = str(source)
+    path = Path(text)
+    if path.is_file() or text.endswith(".toml") or "/" in text:
+        return path.resolve().parent
+    return Path(str(_folder()))

@@ -9,19 +9,54 @@ A moving obstacle's reference point (centre; capsule midpoint; plane point) foll
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from rmp.geometry import Box, Capsule, Plane, Primitive, Sphere
+from rmp.geometry import Box, Capsule, Mesh, Plane, PointCloud, Primitive, Sphere
 from rmp.geometry.obstacle_set import ObstacleSet
 from scenarios.schema import BoxSpec, CapsuleSpec, Motion, PlaneSpec, SphereSpec
+from scenarios.schema_world import MeshSpec, PointsSpec
 
 
 def rpy_matrix(rpy) -> np.ndarray:
     """Rotation matrix of roll-pitch-yaw angles [rad] (``R = Rz(yaw) Ry(pitch) Rx(roll)``)."""
     return np.asarray(pin.rpy.rpyToMatrix(*map(float, rpy)))
+
+
+def spec_file(spec: MeshSpec | PointsSpec, folder: str | Path) -> Path:
+    """The file of a mesh or points obstacle: absolute, or relative to the scenario's ``folder``."""
+    path = Path(spec.file)
+    return path if path.is_absolute() else Path(folder) / path
+
+
+@functools.lru_cache(maxsize=16)
+def _load(kind: str, path: str, stamp: float, position, rpy, scale: float, radius: float):
+    if kind == "mesh":
+        return Mesh.from_file(path, position=position, rotation=rpy_matrix(rpy), scale=scale)
+    return PointCloud.from_file(path, radius=radius)
+
+
+def build_obstacle(spec, folder: str | Path = ".") -> Primitive | Mesh | PointCloud:
+    """Return the obstacle of ``spec`` at time zero: a primitive, or a mesh or cloud read from its file.
+
+    Meshes and clouds are cached per file (and modification time) and placement, so that building a flow
+    twice reads and grids a file once.
+
+    Raises:
+        rmp.errors.GeometryFileError: the mesh or points file cannot be used.
+
+    """
+    if isinstance(spec, MeshSpec | PointsSpec):
+        path = spec_file(spec, folder)
+        stamp = path.stat().st_mtime if path.is_file() else 0.0
+        if isinstance(spec, MeshSpec):
+            return _load("mesh", str(path), stamp, spec.position, spec.rpy, spec.scale, 0.0)
+        return _load("points", str(path), stamp, None, None, 1.0, spec.radius)
+    return build_primitive(spec)
 
 
 def build_primitive(spec: SphereSpec | BoxSpec | CapsuleSpec | PlaneSpec) -> Primitive:
@@ -102,6 +137,9 @@ def _reference(spec) -> np.ndarray:
 def point_distance(primitive: Primitive, point) -> float:
     """Signed distance [m] from ``point`` (3,) to ``primitive`` (negative inside).
 
-    Computed by the core's :class:`rmp.geometry.obstacle_set.ObstacleSet` (see :mod:`rmp.geometry.distance`).
+    Computed by the core's :class:`rmp.geometry.obstacle_set.ObstacleSet` (see :mod:`rmp.geometry.distance`),
+    or by the mesh's or cloud's own distances.
     """
+    if isinstance(primitive, Mesh | PointCloud):
+        return float(primitive.distances(np.asarray(point, dtype=float).reshape(1, 3))[0])
     return float(ObstacleSet([primitive]).distances(np.asarray(point, dtype=float).reshape(1, 3))[0, 0])

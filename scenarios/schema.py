@@ -54,6 +54,7 @@ import pydantic
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
 from scenarios.errors import ScenarioError
+from scenarios.schema_world import CameraSpec, MeshSpec, PointsSpec
 
 Vec3 = tuple[float, float, float]
 
@@ -159,12 +160,16 @@ class PlaneSpec(_Model):
         return self
 
 
-ObstacleSpec = Annotated[SphereSpec | BoxSpec | CapsuleSpec | PlaneSpec, Field(discriminator="type")]
-OBSTACLE_SPECS: dict[str, type[_Model]] = {
+ObstacleSpec = Annotated[
+    SphereSpec | BoxSpec | CapsuleSpec | PlaneSpec | MeshSpec | PointsSpec, Field(discriminator="type")
+]
+OBSTACLE_SPECS: dict[str, type[BaseModel]] = {
     "sphere": SphereSpec,
     "box": BoxSpec,
     "capsule": CapsuleSpec,
     "plane": PlaneSpec,
+    "mesh": MeshSpec,
+    "points": PointsSpec,
 }
 
 
@@ -211,6 +216,7 @@ class Scenario(_Model):
     start: Start = "home"
     targets: list[TargetSpec] = Field(min_length=1)
     obstacles: list[ObstacleSpec] = Field(default_factory=list)
+    cameras: list[CameraSpec] = Field(default_factory=list)
     duration_s: Annotated[float, Field(gt=0, le=3600)] = 5.0
     control_dt_s: Annotated[float, Field(gt=0, le=0.1)] = 0.001
     physics_dt_s: Annotated[float, Field(gt=0, le=0.1)] = 0.001
@@ -221,6 +227,8 @@ class Scenario(_Model):
     seed: Annotated[int, Field(ge=0)] = 0
     expect: Literal["success", "stall"] = "success"
     tags: list[str] = Field(default_factory=list)
+    #: folder that mesh and point-cloud files are relative to (the scenario file's; set on loading)
+    source_dir: str = ""
 
     @model_validator(mode="after")
     def _periods(self) -> Scenario:
@@ -280,11 +288,12 @@ def load_scenario(source: str | Path, *, check_robot: bool = True) -> Scenario:
         ScenarioError: the file is missing, malformed or invalid (the message names file and field).
 
     """
-    from scenarios.catalog import read_source
+    from scenarios.catalog import read_source, source_folder
     from scenarios.validate import check_scenario
 
     text, label = read_source(source)
     scenario = parse_scenario(read_toml(text, label), label)
+    scenario = scenario.model_copy(update={"source_dir": str(source_folder(source))})
     if check_robot:
         check_scenario(scenario, label)
     return scenario

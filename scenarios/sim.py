@@ -49,6 +49,7 @@ from rmp.errors import NonFiniteError, RmpError, ShapeError
 from robots.mujoco_model import (
     EE_SITE,
     FLOOR,
+    OBSTACLE_PREFIX,
     ROBOT_BIT,
     build_model,
     detect_contacts,
@@ -148,6 +149,11 @@ class Simulator:
             [model.geom(obstacle_name(i)).id for i in range(len(self._obstacles))], dtype=int
         )
         self._geom_obstacle[self._obstacle_geoms] = np.arange(len(self._obstacles))
+        for i in range(model.ngeom):  # the further geoms of a mesh obstacle (one per piece)
+            body = model.body(model.geom_bodyid[i]).name
+            if body.startswith(OBSTACLE_PREFIX) and self._geom_obstacle[i] == -2:
+                self._geom_obstacle[i] = int(body[len(OBSTACLE_PREFIX) :])
+        self._all_obstacle_geoms = np.flatnonzero(self._geom_obstacle >= 0)
         self._robot_geoms = np.flatnonzero(model.geom_contype & ROBOT_BIT)
         self._mocap = {
             i: int(model.body_mocapid[model.geom_bodyid[self._obstacle_geoms[i]]]) for i in self._moving
@@ -377,7 +383,7 @@ class Simulator:
         self._refresh_kinematics()
         model, data = self._model, self._data
         best = float(distmax)
-        for obstacle in self._obstacle_geoms:
+        for obstacle in self._all_obstacle_geoms:
             for geom in self._robot_geoms:
                 best = min(best, mujoco.mj_geomDistance(model, data, int(geom), int(obstacle), best, None))
         return best

@@ -2,6 +2,8 @@
 
 - ``robot`` is a registered robot; ``resolver`` a registered resolver; ``leaves`` keys are leaf names;
 - ``start`` has one value per joint, each within the joint's limits;
+- every mesh and point-cloud file can be read (missing, empty, no faces, non-finite points, unknown extension
+  are errors of ``obstacles[i].file``);
 - every target is within the reach estimate of :mod:`scenarios.reach` (farther from the shoulder than the
   summed link lengths is an error) and outside every static obstacle;
 - if any target asks for an orientation, the first one does (later targets without one keep it);
@@ -16,7 +18,7 @@ import numpy as np
 
 import robots
 from scenarios.errors import ScenarioError
-from scenarios.obstacles import build_primitive, point_distance
+from scenarios.obstacles import build_obstacle, point_distance
 from scenarios.reach import reach_estimate
 from scenarios.schema import Scenario
 
@@ -86,7 +88,8 @@ def problems(scenario: Scenario, *, resolver: str | None = None) -> list[tuple[s
         found.append(("robot", _unknown("robot", scenario.robot, valid)))
         return found
     found += _start_problems(scenario, robot)
-    found += _target_problems(scenario)
+    files = _file_problems(scenario)
+    found += files or _target_problems(scenario)
     if not found:
         found += _build_problems(scenario, resolver_name)
     return found
@@ -120,7 +123,10 @@ def _start_problems(scenario: Scenario, robot) -> list[tuple[str, str]]:
 
 def _target_problems(scenario: Scenario) -> list[tuple[str, str]]:
     shoulder, reach = reach_estimate(scenario.robot)
-    static = [(i, build_primitive(spec)) for i, spec in enumerate(scenario.obstacles) if spec.motion is None]
+    folder = scenario.source_dir or "."
+    static = [
+        (i, build_obstacle(spec, folder)) for i, spec in enumerate(scenario.obstacles) if spec.motion is None
+    ]
     found = []
     for i, target in enumerate(scenario.targets):
         p = np.asarray(target.position, dtype=float)
@@ -136,6 +142,21 @@ def _target_problems(scenario: Scenario) -> list[tuple[str, str]]:
         for j, primitive in static:
             if point_distance(primitive, p) < 0.0:
                 found.append((f"targets[{i}].position", f"inside obstacles[{j}]"))
+    return found
+
+
+def _file_problems(scenario: Scenario) -> list[tuple[str, str]]:
+    """Read every mesh and point-cloud file once; a file that cannot be used is a problem of its field."""
+    from rmp.errors import GeometryFileError
+
+    found = []
+    for i, spec in enumerate(scenario.obstacles):
+        if getattr(spec, "file", None) is None:
+            continue
+        try:
+            build_obstacle(spec, scenario.source_dir or ".")
+        except GeometryFileError as error:
+            found.append((f"obstacles[{i}].file", f"{spec.type} file {error.path}: {error.reason}"))
     return found
 
 

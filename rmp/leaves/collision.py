@@ -83,7 +83,10 @@ def barrier_policy(
 
 
 class CollisionAvoidance(DistancePolicy):
-    r"""Repel the robot's control spheres from obstacle primitives, all sphere/obstacle pairs at once.
+    r"""Repel the robot's control spheres from obstacles, all sphere/obstacle pairs at once.
+
+    Obstacles are primitives (:mod:`rmp.geometry.primitives`), meshes (:class:`rmp.geometry.Mesh`) and point
+    clouds (:class:`rmp.geometry.PointCloud`), in any mix.
 
     Task map: the clearances ``x_so = phi_o(c_s) - r_s`` of :class:`rmp.maps.SphereObstacleDistance` (Jacobian
     ``n^T J_c``, exact curvature for obstacles translating at constant velocity); policy: see
@@ -106,13 +109,17 @@ class CollisionAvoidance(DistancePolicy):
         super().bind(robot, kinematics)
 
     def update(self, obstacles: Sequence[Primitive]) -> None:
-        """Replace the obstacles (for moving obstacles, each control step)."""
+        """Replace the obstacles (for moving obstacles, each control step; a new cloud each sensor frame).
+
+        Meshes and clouds keep what they built (distance grid, voxel index): passing the same objects again
+        rebuilds nothing.
+        """
         self.map.set_obstacles(obstacles)
 
     @property
-    def obstacles(self) -> list[Primitive]:
-        """The current obstacles."""
-        return self.map.obstacles.obstacles
+    def obstacles(self) -> list:
+        """The current obstacles, in the order given."""
+        return self.map.all_obstacles
 
     @property
     def last_min_distance(self) -> float:

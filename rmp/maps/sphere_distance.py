@@ -13,6 +13,7 @@ from rmp.kernels.jit import njit
 from rmp.kernels.points import attached_positions, point_terms_into
 from rmp.kinematics import Kinematics
 from rmp.maps.base import TaskState, empty_state
+from rmp.maps.field_distance import FieldTerms, field_rows, is_field
 
 
 class SphereObstacleDistance:
@@ -29,7 +30,9 @@ class SphereObstacleDistance:
     - curvature ``Jdot q_dot = n^T Jdot_c q_dot + (c_dot - u_o)^T H (c_dot - u_o)`` (exact for an obstacle at
       constant velocity).
 
-    Both phases and the sphere terms run in one compiled pass (:func:`clearances`).
+    Both phases and the sphere terms run in one compiled pass (:func:`clearances`). Meshes and point clouds
+    (objects with ``field_query``, :mod:`rmp.maps.field_distance`) may be mixed in; their rows follow the
+    primitives' rows, and all indices refer to the obstacles in the order given.
 
     After :meth:`compute`, ``pairs`` (A, 2) holds the ``(sphere, obstacle)`` indices of the tasks, and
     ``min_distance`` / ``min_pair`` the smallest clearance over all pairs (``inf`` / ``None`` without
@@ -45,9 +48,21 @@ class SphereObstacleDistance:
         self.min_distance = np.inf
 
     def set_obstacles(self, obstacles: Sequence[Primitive]) -> None:
-        """Replace the obstacles (called when obstacles move)."""
+        """Replace the obstacles (called when obstacles move or a new sensor frame arrives)."""
+        obstacles = list(obstacles)
+        fields = [i for i, ob in enumerate(obstacles) if is_field(ob)]
+        self.all_obstacles = obstacles
+        self._fields = None
+        if fields:
+            self._primitive_index = np.array([i for i in range(len(obstacles)) if i not in set(fields)])
+            self._field_list = [obstacles[i] for i in fields]
+            self._field_index = np.array(fields, dtype=np.int64)
+            obstacles = [obstacles[i] for i in self._primitive_index]
+            if hasattr(self, "_radii"):
+                self._fields = FieldTerms(self._field_list, self._field_index, len(self._radii))
         self.obstacles = ObstacleSet(obstacles)
         self._size = len(self.obstacles) * len(getattr(self, "_radii", ()))
+        self._has_fields = bool(fields)
 
     def bind(self, kinematics: Kinematics) -> None:
         """Attach the sphere centres to their parent joints."""
@@ -55,9 +70,13 @@ class SphereObstacleDistance:
         self._radii = np.asarray(self.spheres.radii, dtype=float)
         self._size = len(self.obstacles) * len(self._radii)
         self._nv = kinematics.nv
+        if self._has_fields:
+            self._fields = FieldTerms(self._field_list, self._field_index, len(self._radii))
 
     def compute(self, kinematics: Kinematics) -> TaskState:
         """Return the ``(A, 1)`` task state of the active pairs."""
+        if self._has_fields:
+            return self._compute_with_fields(kinematics)
         size = self._size
         if size == 0:
             self._count, self._flat, self.min_distance = 0, -1, np.inf
@@ -82,10 +101,55 @@ class SphereObstacleDistance:
         self._count = x.shape[0]
         return TaskState(x, xd, J, jdv)
 
+    def _compute_with_fields(self, kinematics: Kinematics) -> TaskState:
+        """:meth:`compute` with meshes or clouds: the fields' rows, then the primitives' rows if any."""
+        terms = self._fields
+        T = kinematics.joint_placements()
+        centers = attached_positions(T, self._joints, self._offsets)
+        terms.query(centers)
+        x, xd, J, jdv, best, s, f = field_rows(
+            centers,
+            self._radii,
+            self._joints,
+            kinematics.supports,
+            kinematics.Jt,
+            kinematics.dJt,
+            kinematics.v,
+            terms.phi,
+            terms.n,
+            terms.k,
+            self.cutoff,
+            terms.pairs,
+            terms.index,
+        )
+        total = len(self.all_obstacles)
+        count = x.shape[0]
+        flat = -1 if s < 0 else s * total + int(terms.index[f])
+        pairs = terms.pairs[:count]
+        if self._size:
+            self._has_fields = False
+            try:
+                px, pxd, pJ, pjdv = self.compute(kinematics)
+            finally:
+                self._has_fields = True
+            primitive_pairs = self._pair_buffer[: self._count].copy()
+            primitive_pairs[:, 1] = self._primitive_index[primitive_pairs[:, 1]]
+            if self.min_distance < best:
+                sphere, local = divmod(int(self._flat), len(self.obstacles))
+                best, flat = self.min_distance, sphere * total + int(self._primitive_index[local])
+            x, xd = np.concatenate((px, x)), np.concatenate((pxd, xd))
+            J, jdv = np.concatenate((pJ, J)), np.concatenate((pjdv, jdv))
+            pairs = np.concatenate((primitive_pairs, pairs))
+        if self._pair_buffer.shape[0] < len(pairs):
+            self._pair_buffer = np.zeros((len(pairs), 2), dtype=np.int64)
+        self._pair_buffer[: len(pairs)] = pairs
+        self._count, self._flat, self.min_distance = len(pairs), flat, best
+        return TaskState(x, xd, J, jdv)
+
     @property
     def min_pair(self) -> tuple[int, int] | None:
         """``(sphere, obstacle)`` of the smallest clearance of the last step (``None`` without obstacles)."""
-        return None if self._flat < 0 else divmod(int(self._flat), len(self.obstacles))
+        return None if self._flat < 0 else divmod(int(self._flat), len(self.all_obstacles))
 
     @property
     def sphere_index(self) -> np.ndarray:
