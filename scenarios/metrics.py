@@ -4,8 +4,10 @@
 - ``time_to_target_s``: simulated time the last target was first reached [s] (``None`` if not);
 - ``final_position_error_m``: tool position error to the active (or last) target at the end [m];
 - ``final_orientation_error_rad``: same for orientation [rad] (``None`` when no target asks for one);
-- ``min_clearance_m``: minimum distance between the robot's control spheres and the obstacles [m]
-  (``None`` without obstacles);
+- ``min_clearance_m``: minimum distance between the robot's control spheres and the obstacles the controller
+  is given (for a camera scenario: the clouds it saw) [m] (``None`` without obstacles);
+- ``min_true_clearance_m``: minimum distance between the robot's collision meshes (convex hulls) and the
+  world's true obstacles, by coal, checked every few control steps [m] (``None`` without obstacles);
 - ``collisions``: number of contact episodes (steps where a MuJoCo robot-obstacle contact with penetration
   begins);
 - ``joint_limit_violations``: control steps with at least one joint outside its position limits;
@@ -24,6 +26,7 @@ METRIC_KEYS = (
     "final_position_error_m",
     "final_orientation_error_rad",
     "min_clearance_m",
+    "min_true_clearance_m",
     "collisions",
     "joint_limit_violations",
     "max_velocity_ratio",
@@ -69,6 +72,8 @@ def summarize(
     collisions = contact_episodes(series["contact"])
     clearance = series["clearance"]
     min_clearance = float(np.min(clearance)) if clearance.size else np.inf
+    true = series.get("true_clearance", np.zeros(0))
+    true = true[np.isfinite(true)]
     v = series["v"]
     ratio = float(np.max(np.abs(v) / robot.v_max)) if v.size else 0.0
     step_us = series["step_us"]
@@ -78,6 +83,7 @@ def summarize(
         "final_position_error_m": float(final_position_error_m),
         "final_orientation_error_rad": _finite_or_none(final_orientation_error_rad),
         "min_clearance_m": _finite_or_none(min_clearance),
+        "min_true_clearance_m": float(np.min(true)) if true.size else None,
         "collisions": collisions,
         "joint_limit_violations": limit_violations(series["q"], robot.q_min, robot.q_max),
         "max_velocity_ratio": ratio,

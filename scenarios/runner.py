@@ -7,7 +7,11 @@ Every control period ``dt`` (``control_dt_s``):
 2. the flow computes ``qdd = flow.step(q, v)`` (timed);
 3. the simulator realizes ``qdd`` exactly over the period (``physics_dt_s`` substeps);
 4. at the new state the tool pose is compared with the active target (position and, if asked, orientation),
-   and MuJoCo's robot-obstacle contacts are read (penetration = collision).
+   and MuJoCo's robot-obstacle contacts are read (penetration = collision); every few steps the true
+   clearance of the collision meshes is measured (:mod:`scenarios.true_clearance`).
+
+With ``[[cameras]]``, each camera tick renders a depth image before the step and the collision leaf gets
+its point cloud in place of the obstacles (:mod:`scenarios.cameras`).
 
 The loop ends at ``duration_s`` or as soon as the last target is reached and held. Ctrl-C stops it cleanly:
 :func:`run_scenario` returns what ran, with ``interrupted=True``.
@@ -45,7 +49,9 @@ class RunResult:
             ``qdd`` (T, nv) commanded, ``ee_position`` (T, 3), ``ee_rotation`` (T, 3, 3),
             ``position_error`` (T,) [m], ``orientation_error`` (T,) [rad], ``clearance`` (T,) [m],
             ``contact`` (T,) bool, ``active_target`` (T,), ``step_us`` (T,), ``obstacle_positions``
-            (T, n_obstacles, 3); the state rows are *after* each step.
+            (T, n_obstacles, 3), ``true_clearance`` (T,) [m] (the collision meshes by coal, every
+            :data:`scenarios.true_clearance.DEFAULT_EVERY` steps, NaN between); the state rows are *after*
+            each step.
         scenario: the scenario that ran.
         resolver: the resolver name.
         seed: the seed.
@@ -93,6 +99,7 @@ class _Recorder:
             "active_target": np.zeros(steps, dtype=int),
             "step_us": np.zeros(steps),
             "obstacle_positions": np.zeros((steps, n_obstacles, 3)),
+            "true_clearance": np.full(steps, np.nan),
         }
 
     def row(self, **values) -> None:
@@ -153,7 +160,9 @@ def run_scenario(
         controller or the simulator raised an :class:`~rmp.errors.RmpError`.
 
     """
+    from scenarios.cameras import DepthCameras
     from scenarios.sim import Simulator, control_steps
+    from scenarios.true_clearance import DEFAULT_EVERY, TrueClearance
 
     seed = scenario.seed if seed is None else int(seed)
     setup = setup or build_flow(scenario, resolver=resolver, seed=seed)
@@ -169,6 +178,7 @@ def run_scenario(
         control_dt=scenario.control_dt_s,
     )
     sim.reset(setup.q0)
+    truth, cameras = TrueClearance(robot, setup.obstacles), None
     dt = sim.control_dt
     steps = control_steps(duration_s, dt)
     obstacles = list(setup.obstacles)
@@ -192,9 +202,15 @@ def run_scenario(
                 for i, motion in setup.motions.items():
                     obstacles[i] = obstacles[i].moved(motion.position(t), motion.velocity(t))
                     sim.set_obstacle(i, obstacles[i])
-                setup.collision_leaf.update(obstacles)
-                if setup.detour_leaf is not None:
+                    truth.move(i, obstacles[i])
+                if not scenario.cameras:
+                    setup.collision_leaf.update(obstacles)
+                if setup.detour_leaf is not None and not scenario.cameras:
                     setup.detour_leaf.update(obstacles)
+            if scenario.cameras:  # the flow sees the obstacles only through the cameras' clouds
+                cameras = cameras or DepthCameras(sim.model, scenario.cameras)
+                if cameras.due(t):
+                    setup.collision_leaf.update([cameras.capture(sim.data, t)])
             q, v = sim.q, sim.v
             start = time.perf_counter_ns()
             qdd = flow.step(q, v)
@@ -224,6 +240,8 @@ def run_scenario(
                 step_us=step_us,
                 obstacle_positions=[o.position for o in obstacles] if obstacles else np.zeros((0, 3)),
             )
+            if k % DEFAULT_EVERY == 0 or tracker.done:
+                record.arrays["true_clearance"][record.count - 1] = truth(sim.q)
             if live:
                 if sim.t >= next_dominant:
                     dominant, next_dominant = _dominant(flow, sim.q, sim.v), sim.t + DOMINANT_PERIOD_S
@@ -244,6 +262,8 @@ def run_scenario(
         error = f"{type(failure).__name__}: {failure}"
     finally:
         wall_s = time.perf_counter() - wall_start
+        if cameras is not None:
+            cameras.close()
         for observer in observers:
             try:
                 observer.close()
@@ -271,5 +291,10 @@ def run_scenario(
         seed=seed,
         interrupted=interrupted,
         error=error,
-        extra={"q0": setup.q0.copy(), "targets_done": min(tracker.active, len(goals))},
+        extra={
+            "q0": setup.q0.copy(),
+            "targets_done": min(tracker.active, len(goals)),
+            "camera_cloud": None if cameras is None else cameras.last,
+            "camera_frames": 0 if cameras is None else cameras.frames,
+        },
     )

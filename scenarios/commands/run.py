@@ -221,7 +221,11 @@ def summary_text(result) -> str:
     if m["final_orientation_error_rad"] is not None:
         lines[-1] += f", {m['final_orientation_error_rad']:.3f} rad"
     lines.append(
-        f"  min clearance {_mm(m['min_clearance_m'])}, {m['collisions']} collision(s), "
+        f"  min clearance {_mm(m['min_clearance_m'])} (control spheres), "
+        f"true {_mm(m.get('min_true_clearance_m'))} (collision meshes, coal)"
+    )
+    lines.append(
+        f"  {m['collisions']} collision(s), "
         f"{m['joint_limit_violations']} joint-limit violation(s), max |v|/v_max {m['max_velocity_ratio']:.2f}"
     )
     if m["control_step_us_median"] is not None:
