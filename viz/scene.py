@@ -25,6 +25,7 @@ from viz import shapes
 
 OBSTACLE_COLOR = 0xF08C28
 HIGHLIGHT_COLOR = 0xE02020
+CLOUD_COLOR = 0x2878F0
 TARGET_COLOR = 0x20B040
 SPHERE_COLOR = 0x3080F0
 TRACE_COLOR = 0x7030C0
@@ -96,6 +97,8 @@ class Scene:
 
     def _sync_obstacle_objects(self, obstacles: Sequence) -> list[int]:
         """(Re)create obstacle objects whose shape changed; return the indices created now."""
+        import meshcat.geometry as mg
+
         created = []
         for i, obstacle in enumerate(obstacles):
             key = shapes.shape_key(obstacle)
@@ -103,8 +106,12 @@ class Scene:
                 continue
             node = self.vis[f"rmp/obstacles/{i}"]
             geometry = shapes.geometry(obstacle)
-            node["body"].set_object(geometry, _material(OBSTACLE_COLOR, 0.85))
-            node["highlight"].set_object(geometry, _material(HIGHLIGHT_COLOR, 0.6))
+            if isinstance(geometry, mg.PointsGeometry):  # a point cloud: points, no shell
+                node["body"].set_object(mg.Points(geometry, mg.PointsMaterial(size=0.008, color=CLOUD_COLOR)))
+                node["highlight"].set_object(mg.Points(geometry, mg.PointsMaterial(size=0.012, color=HIGHLIGHT_COLOR)))
+            else:
+                node["body"].set_object(geometry, _material(OBSTACLE_COLOR, 0.85))
+                node["highlight"].set_object(geometry, _material(HIGHLIGHT_COLOR, 0.6))
             node["highlight"].set_transform(np.diag([HIGHLIGHT_SCALE] * 3 + [1.0]))
             node["highlight"].set_property("visible", False)
             if i < len(self.obstacle_keys):

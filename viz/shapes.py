@@ -7,7 +7,9 @@ Each primitive becomes one meshcat geometry in its own frame plus a homogeneous 
 - capsule ``a, b, r``: a capsule mesh along its local ``z`` axis, rotated so that ``z = (b - a)/|b - a|``,
   at the midpoint;
 - plane ``n . p <= d``: a thin square slab (``PLANE_SIZE_M`` wide, ``PLANE_THICKNESS_M`` thick) whose top face
-  lies on the plane, ``z = n``.
+  lies on the plane, ``z = n``;
+- mesh: its triangles, world coordinates (identity transform);
+- point cloud: its points (at most ``MAX_DRAWN_POINTS``, a seeded subsample beyond), world coordinates.
 
 Signed distances (for :func:`nearest`) come from the core, :mod:`rmp.geometry.distance`.
 """
@@ -16,11 +18,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from rmp.geometry import Box, Capsule, Plane, Primitive, Sphere
+from rmp.geometry import Box, Capsule, Mesh, Plane, PointCloud, Primitive, Sphere
 from rmp.geometry.obstacle_set import ObstacleSet
 
 PLANE_SIZE_M = 3.0
 PLANE_THICKNESS_M = 0.01
+MAX_DRAWN_POINTS = 50_000
 
 
 def rotation_z_to(axis: np.ndarray) -> np.ndarray:
@@ -55,6 +58,8 @@ def shape_key(primitive: Primitive) -> tuple:
         )
     if isinstance(primitive, Plane):
         return ("plane",)
+    if isinstance(primitive, Mesh | PointCloud):
+        return (type(primitive).__name__, id(primitive))
     raise TypeError(f"unsupported obstacle {type(primitive).__name__}; valid: Sphere, Box, Capsule, Plane")
 
 
@@ -72,6 +77,10 @@ def geometry(primitive: Primitive):
         return createCapsule(float(np.linalg.norm(primitive.b - primitive.a)), primitive.radius)
     if isinstance(primitive, Plane):
         return mg.Box([PLANE_SIZE_M, PLANE_SIZE_M, PLANE_THICKNESS_M])
+    if isinstance(primitive, Mesh):
+        return mg.TriangularMeshGeometry(primitive.vertices, primitive.faces)
+    if isinstance(primitive, PointCloud):
+        return mg.PointsGeometry(drawn_points(primitive).T.astype(np.float32))
     shape_key(primitive)  # raises the TypeError that lists the valid types
     raise AssertionError("unreachable")
 
@@ -90,8 +99,18 @@ def transform(primitive: Primitive) -> np.ndarray:
         return homogeneous(
             rotation_z_to(primitive.normal), primitive.position - 0.5 * PLANE_THICKNESS_M * primitive.normal
         )
+    if isinstance(primitive, Mesh | PointCloud):
+        return np.eye(4)
     shape_key(primitive)
     raise AssertionError("unreachable")
+
+
+def drawn_points(cloud: PointCloud) -> np.ndarray:
+    """The points of ``cloud`` that are drawn (N, 3): all, or a seeded subsample of ``MAX_DRAWN_POINTS``."""
+    points = cloud.points
+    if len(points) > MAX_DRAWN_POINTS:
+        points = points[np.random.default_rng(0).choice(len(points), MAX_DRAWN_POINTS, replace=False)]
+    return points
 
 
 def nearest(points: np.ndarray, radii: np.ndarray, obstacles) -> int | None:
@@ -103,5 +122,12 @@ def nearest(points: np.ndarray, radii: np.ndarray, obstacles) -> int | None:
     if len(obstacles) == 0 or len(points) == 0:
         return None
     points = np.asarray(points, dtype=float).reshape(-1, 3)
-    gaps = ObstacleSet(list(obstacles)).distances(points) - np.asarray(radii, dtype=float).reshape(-1, 1)
+    phi = np.empty((len(points), len(obstacles)))
+    primitive = [i for i, ob in enumerate(obstacles) if not isinstance(ob, Mesh | PointCloud)]
+    if primitive:
+        phi[:, primitive] = ObstacleSet([obstacles[i] for i in primitive]).distances(points)
+    for i, ob in enumerate(obstacles):
+        if isinstance(ob, Mesh | PointCloud):
+            phi[:, i] = ob.distances(points)
+    gaps = phi - np.asarray(radii, dtype=float).reshape(-1, 1)
     return int(np.argmin(gaps.min(axis=0)))

@@ -35,6 +35,10 @@ HEADLIGHT_AMBIENT = (0.3, 0.3, 0.3)
 HEADLIGHT_DIFFUSE = (0.5, 0.5, 0.5)
 TARGET_RADIUS_M = 0.02
 TARGET_RGBA = (0.1, 0.75, 0.25, 1.0)
+#: points of clouds (cloud obstacles, a depth camera's last cloud) are drawn as small blue balls
+POINT_RADIUS_M = 0.004
+POINT_RGBA = (0.15, 0.45, 0.95, 1.0)
+MAX_DRAWN_POINTS = 6000
 
 
 class _NoContextError(Exception):
@@ -76,6 +80,7 @@ def render_array(
     height: int = 480,
     targets: Sequence[np.ndarray] = (),
     floor: bool = True,
+    points: np.ndarray | None = None,
 ) -> np.ndarray:
     """Render ``robot`` at configuration ``q`` among ``obstacles``; return RGB pixels ``(height, width, 3)``.
 
@@ -87,6 +92,8 @@ def render_array(
         height: image height [px].
         targets: target positions [m] drawn as small green balls.
         floor: draw the floor.
+        points: extra points (N, 3) [m] drawn as small blue balls (e.g. a depth camera's cloud); the points of
+            point-cloud obstacles are drawn too (their MuJoCo geom is their convex hull).
 
     Raises:
         VizUnavailable: if no offscreen OpenGL backend works in this process.
@@ -122,7 +129,7 @@ def render_array(
         camera.distance = CAMERA_DISTANCE_M
         camera.azimuth = CAMERA_AZIMUTH_DEG
         camera.elevation = CAMERA_ELEVATION_DEG
-        scene = mujoco.MjvScene(model, maxgeom=10000)
+        scene = mujoco.MjvScene(model, maxgeom=10000 + MAX_DRAWN_POINTS)
         mujoco.mjv_updateScene(
             model, data, mujoco.MjvOption(), None, camera, mujoco.mjtCatBit.mjCAT_ALL, scene
         )
@@ -138,6 +145,7 @@ def render_array(
                 np.array(TARGET_RGBA, dtype=np.float32),
             )
             scene.ngeom += 1
+        _add_points(scene, _cloud_points(obstacles, points))
         render_context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
         try:
             mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, render_context)
@@ -152,6 +160,33 @@ def render_array(
     return np.flipud(pixels).copy()
 
 
+def _cloud_points(obstacles: Sequence, points) -> np.ndarray:
+    """The points to draw: those of point-cloud obstacles and ``points``, subsampled (seeded) to the budget."""
+    clouds = [np.asarray(ob.points) for ob in obstacles if hasattr(ob, "field_query") and hasattr(ob, "radius")]
+    if points is not None:
+        clouds.append(np.asarray(points, dtype=float).reshape(-1, 3))
+    if not clouds:
+        return np.zeros((0, 3))
+    merged = np.concatenate(clouds)
+    if len(merged) > MAX_DRAWN_POINTS:
+        merged = merged[np.random.default_rng(0).choice(len(merged), MAX_DRAWN_POINTS, replace=False)]
+    return merged
+
+
+def _add_points(scene, points: np.ndarray) -> None:
+    import mujoco
+
+    size = np.array([POINT_RADIUS_M, 0.0, 0.0])
+    rgba = np.array(POINT_RGBA, dtype=np.float32)
+    for point in points:
+        if scene.ngeom >= scene.maxgeom:
+            break
+        mujoco.mjv_initGeom(
+            scene.geoms[scene.ngeom], mujoco.mjtGeom.mjGEOM_SPHERE, size, point, np.eye(3).ravel(), rgba
+        )
+        scene.ngeom += 1
+
+
 def render_png(
     robot,
     q: np.ndarray,
@@ -161,6 +196,7 @@ def render_png(
     height: int = 480,
     *,
     targets: Sequence[np.ndarray] = (),
+    points: np.ndarray | None = None,
 ) -> Path:
     """Render ``robot`` at ``q`` among ``obstacles`` (see :func:`render_array`) and write a PNG to ``path``.
 
@@ -176,7 +212,7 @@ def render_png(
     """
     path = Path(path)
     try:
-        pixels = render_array(robot, q, obstacles, width=width, height=height, targets=targets)
+        pixels = render_array(robot, q, obstacles, width=width, height=height, targets=targets, points=points)
     except VizUnavailable as error:
         cause = error.__cause__
         if not (isinstance(cause, _NoContextError) and cause.retry_in_child):

@@ -196,7 +196,9 @@ def _snapshot(result, setup, path: str, at: float | None) -> None:
             prim.moved(setup.motions[i].position(t)) if i in setup.motions else prim
             for i, prim in enumerate(setup.obstacles)
         ]
-        render_png(setup.robot, q, obstacles, path, width=640, height=480)
+        cloud = result.extra.get("camera_cloud")
+        points = None if cloud is None else cloud.points
+        render_png(setup.robot, q, obstacles, path, width=640, height=480, points=points)
     except Exception as error:  # noqa: BLE001 - a snapshot is a bonus, never fatal
         print(f"warning: snapshot unavailable ({type(error).__name__}: {error})", file=sys.stderr)
 
