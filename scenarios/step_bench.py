@@ -5,6 +5,8 @@ Cases:
 - ``reach``: target + joint limits + damping;
 - ``reach_avoid``: ``reach`` + collision avoidance of all control spheres against N sphere obstacles
   (N = 5 is the headline case; the obstacle sweep gives the cost per added obstacle);
+- ``reach_box``, ``reach_cloud``, ``reach_mesh``, ``cloud_update``: one obstacle as a box, a point cloud and a
+  triangle mesh, and the cost of a new cloud frame (:mod:`scenarios.world_bench`);
 - ``wasserstein_S``: ``reach_avoid`` with 5 obstacles where S leaves are stochastic (exploration noise on the
   tool target, a second target on the wrist, a tool-axis target and the posture), resolved by
   :class:`rmp.Wasserstein` with K samples (the ``obstacles`` column of those rows holds K).
@@ -122,6 +124,9 @@ def run(calls: int = 2000, resolvers: Iterable[str] = tuple(RESOLVER_FACTORIES),
             flow = reach_flow(robot, RESOLVER_FACTORIES[name](), count)
             stats = time_calls(lambda i, f=flow: f.step(qs[i % n], vs[i % n]), calls)
             yield BenchRow("reach_avoid", name, count, *stats)
+    from scenarios import world_bench
+
+    yield from world_bench.run(robot, qs, vs, calls, time_calls, reach_flow, BenchRow)
     for stochastic in STOCHASTIC_COUNTS:
         for samples in SAMPLE_COUNTS:
             flow = stochastic_flow(robot, stochastic, samples)

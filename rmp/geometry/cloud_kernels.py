@@ -8,9 +8,12 @@ The index is a dense grid of cubic cells of side ``h`` over the points' bounding
   backward).
 
 Query at ``p`` (in cell ``c``, clamped to the grid): the exact nearest of the points in the 27 cells around
-``c`` (its own cell first, then only the neighbours closer than the best point so far), which is the true nearest point whenever it is closer than ``h``; if that is not certain, the 27
-cells' candidates are compared too. The answer is exact near the cloud (where it matters) and an upper
-bound off by at most ``sqrt(3) h`` farther away (typically far less).
+``c`` (its own cell first, then only the neighbours closer than the best point so far), which is the true
+nearest point whenever it is closer than ``h``; if that is not certain, the 27 cells' candidates are
+compared too, and if the best so far is closer than ``exact`` [m], the points in the 27 cells around it
+(the true nearest point of a surface lies next to it). The answer is exact near the cloud (where it matters) and farther
+away the distance to a point of the cloud (never below the true one), typically within a cell size of it
+(tested); beyond the grid (more than the margin from every point) the nearest grid cell stands in.
 """
 
 from __future__ import annotations
@@ -20,6 +23,21 @@ import math
 import numpy as np
 
 from rmp.kernels.jit import inline, njit
+
+
+@njit
+def bounds(points):
+    """``(bad, low (3,), high (3,))``: the number of non-finite rows and the bounding box of the others."""
+    low, high = np.full(3, np.inf), np.full(3, -np.inf)
+    bad = 0
+    for i in range(points.shape[0]):
+        x, y, z = points[i, 0], points[i, 1], points[i, 2]
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+            bad += 1
+            continue
+        low[0], low[1], low[2] = min(low[0], x), min(low[1], y), min(low[2], z)
+        high[0], high[1], high[2] = max(high[0], x), max(high[1], y), max(high[2], z)
+    return bad, low, high
 
 
 @njit
@@ -105,7 +123,7 @@ def _gap(x, low, h):
 
 
 @njit
-def query(centers, ordered, start, candidate, origin, h, shape, radius, phi, normals, curvature):
+def query(centers, ordered, start, candidate, origin, h, shape, radius, exact, phi, normals, curvature):
     """Clearances ``phi = |p - x| - radius`` (S,), unit normals (S, 3) and ``k = 1 / |p - x|`` (S,).
 
     ``x`` is the (module docstring) nearest point of the cloud to each centre ``p``; without points,
@@ -145,6 +163,22 @@ def query(centers, ordered, start, candidate, origin, h, shape, radius, phi, nor
                         d = (ordered[k, 0] - p0) ** 2 + (ordered[k, 1] - p1) ** 2 + (ordered[k, 2] - p2) ** 2
                         if d < best:
                             best, kbest = d, k
+        if h * h < best < exact * exact:  # refine around the point found: the true nearest is close to it
+            a = min(max(int(math.floor((ordered[kbest, 0] - origin[0]) / h)), 0), nx - 1)
+            b = min(max(int(math.floor((ordered[kbest, 1] - origin[1]) / h)), 0), ny - 1)
+            c = min(max(int(math.floor((ordered[kbest, 2] - origin[2]) / h)), 0), nz - 1)
+            for aa in range(max(a - 1, 0), min(a + 2, nx)):
+                ga = _gap(p0, origin[0] + h * aa, h)
+                for bb in range(max(b - 1, 0), min(b + 2, ny)):
+                    gb = ga + _gap(p1, origin[1] + h * bb, h)
+                    for cc in range(max(c - 1, 0), min(c + 2, nz)):
+                        flat = (aa * ny + bb) * nz + cc
+                        if gb + _gap(p2, origin[2] + h * cc, h) >= best:
+                            continue
+                        for k in range(start[flat], start[flat + 1]):
+                            d = (ordered[k, 0] - p0) ** 2 + (ordered[k, 1] - p1) ** 2 + (ordered[k, 2] - p2) ** 2
+                            if d < best:
+                                best, kbest = d, k
         if kbest < 0:
             phi[s], curvature[s] = np.inf, 0.0
             normals[s, 0], normals[s, 1], normals[s, 2] = 0.0, 0.0, 1.0

@@ -6,8 +6,9 @@ spacing, ``padding_m`` of free space around the mesh), trilinear in value and gr
 control sphere whatever the triangle count. The grid is built on first use (about a second for 10,000
 triangles at 1 cm) and kept with the mesh, so ``leaf.update`` with the same mesh rebuilds nothing. Its error
 against the exact distance (coal) is about ``voxel_m**2 / phi`` away from the surface and below ``voxel_m``
-everywhere (tested). A closed (watertight) mesh has a signed grid (negative inside); an open one is treated
-as a thin shell (unsigned distance).
+everywhere (tested). A closed mesh (watertight pieces, which may touch but not overlap) has a signed
+grid (negative inside, by the parity of surface crossings); an open one is treated as a thin shell
+(unsigned distance).
 
 Files are read by coal's assimp loader (``coal.MeshLoader``); every problem (missing, empty, unknown
 extension, no faces, non-finite vertices) raises :class:`~rmp.errors.GeometryFileError` naming the file.
@@ -93,10 +94,10 @@ def edge_neighbors(faces: np.ndarray) -> np.ndarray:
 
 
 def is_closed(faces: np.ndarray) -> bool:
-    """Whether every edge of the triangles is shared by exactly two of them (a watertight surface)."""
+    """Whether every edge is shared by an even number of triangles (closed pieces, possibly touching)."""
     edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
     _, counts = np.unique(edges, axis=0, return_counts=True)
-    return bool(np.all(counts == 2))
+    return bool(np.all(counts % 2 == 0))
 
 
 class Mesh:
@@ -198,17 +199,30 @@ class Mesh:
         values, owner = sdf_kernels.build_grid(self.vertices, self.faces, origin, h, shape, self.closed)
         return values, owner, origin, h
 
-    def field_query(self, centers: np.ndarray, phi: np.ndarray, normals: np.ndarray, curvature: np.ndarray):
+    def field_query(self, centers, phi, normals, curvature, tangents=None):
         """Signed distances ``phi`` (S,) [m] and unit gradients ``normals`` (S, 3) at ``centers`` (S, 3).
 
-        ``curvature`` (S,) is the factor ``k`` of the Hessian ``H = k (I - n n^T)``. Exact within
-        ``exact_band_m`` of the surface, the grid's interpolation farther
+        The Hessian is ``H = k (I - n n^T - t t^T)`` with ``k = curvature`` (S,) and ``t = tangents``
+        (S, 3). Exact within ``exact_band_m`` of the surface, the grid's interpolation farther
         (:func:`rmp.geometry.sdf_kernels.lookup`).
         """
         values, owner, origin, h = self.grid
-        band = self.exact_band_m
+        if tangents is None:
+            tangents = np.empty((len(centers), 3))
         sdf_kernels.lookup(
-            centers, values, owner, origin, h, band, self.vertices, self.faces, self.neighbors, phi, normals, curvature
+            centers,
+            values,
+            owner,
+            origin,
+            h,
+            self.exact_band_m,
+            self.vertices,
+            self.faces,
+            self.neighbors,
+            phi,
+            normals,
+            curvature,
+            tangents,
         )
 
     def distances(self, points) -> np.ndarray:

@@ -36,6 +36,9 @@ class PointCloud:
         radius: radius of the sphere around each point [m].
         cell_m: side of the index cells [m] (enlarged if the grid would exceed 2 million cells).
         margin_m: free space the index covers around the points [m].
+        exact_m: queries closer than this to the cloud [m] search around the point first found, which
+            makes them exact for surface-like clouds (more than a control sphere's radius plus the
+            clearance that matters).
 
     Raises:
         ShapeError: ``points`` is not (N, 3).
@@ -44,22 +47,24 @@ class PointCloud:
 
     """
 
-    def __init__(self, points, radius: float = 0.01, cell_m: float = 0.01, margin_m: float = 0.05):
+    def __init__(
+        self, points, radius: float = 0.01, cell_m: float = 0.01, margin_m: float = 0.05, exact_m: float = 0.15
+    ):
         points = np.ascontiguousarray(points, dtype=float)
         if points.ndim != 2 or points.shape[1] != 3:
             raise ShapeError("PointCloud.points", "(N, 3)", points.shape)
-        if not np.isfinite(points).all():
-            raise NonFiniteError(f"PointCloud.points: {int((~np.isfinite(points)).any(axis=1).sum())} non-finite")
+        bad, low, high = cloud_kernels.bounds(points)
+        if bad:
+            raise NonFiniteError(f"PointCloud.points: {bad} point(s) are not finite")
         self.radius = _positive(radius, "PointCloud.radius")
         self.cell_m = _positive(cell_m, "PointCloud.cell_m")
         self.margin_m = _positive(margin_m, "PointCloud.margin_m")
+        self.exact_m = _positive(exact_m, "PointCloud.exact_m")
         self.velocity = np.zeros(3)
-        self._index(points)
+        self._index(points, low, high)
 
-    def _index(self, points: np.ndarray) -> None:
-        if len(points):
-            low, high = points.min(axis=0), points.max(axis=0)
-        else:
+    def _index(self, points: np.ndarray, low: np.ndarray, high: np.ndarray) -> None:
+        if not len(points):
             low = high = np.zeros(3)
         span = high - low + 2.0 * self.margin_m
         h = self.cell_m
@@ -83,11 +88,13 @@ class PointCloud:
         """Reference point [m]: the centroid of the points (the origin if there are none)."""
         return self.points.mean(axis=0) if len(self) else np.zeros(3)
 
-    def field_query(self, centers: np.ndarray, phi: np.ndarray, normals: np.ndarray, curvature: np.ndarray):
+    def field_query(self, centers, phi, normals, curvature, tangents=None):
         """Clearances ``phi`` (S,) [m], unit gradients (S, 3) and Hessian factors ``k`` (S,) at ``centers``.
 
-        ``H = k (I - n n^T)``; without points ``phi = inf``.
+        ``H = k (I - n n^T)`` (``tangents``, if given, are left zero); without points ``phi = inf``.
         """
+        if tangents is not None:
+            tangents[:] = 0.0
         cloud_kernels.query(
             centers,
             self.points,
@@ -97,6 +104,7 @@ class PointCloud:
             self.h,
             self.shape,
             self.radius,
+            self.exact_m,
             phi,
             normals,
             curvature,
@@ -122,7 +130,7 @@ class PointCloud:
             stride: pixel step (>= 1).
             radius: point radius [m].
             max_depth_m: returns at or beyond this depth are ignored (e.g. the far clipping plane).
-            **index: ``cell_m``, ``margin_m`` of :class:`PointCloud`.
+            **index: ``cell_m``, ``margin_m``, ``exact_m`` of :class:`PointCloud`.
 
         """
         depth = np.asarray(depth, dtype=float)

@@ -11,10 +11,12 @@ Construction on a regular grid of nodes ``o + h (i, j, k)``:
 3. sign, for a closed (watertight) mesh: along every grid column in ``z`` the crossings with the mesh are
    counted; a node with an odd number of crossings below it is inside (``phi < 0``).
 
-Lookup at a point ``p``: with ``g = (p - o) / h`` clamped to the grid, ``phi`` is the trilinear interpolation
-of the 8 surrounding nodes and ``n`` the normalized gradient of that interpolant. Outside the grid the
-nearest grid point ``b`` stands in: with ``s = b - phi(b) n(b)`` the estimated closest surface point,
-``phi(p) = |p - s|`` and ``n = (p - s) / |p - s|``.
+Lookup at a point ``p`` (:func:`lookup`): near the surface, the exact distance to the closest of the triangles
+that own the nearby nodes (walking to closer neighbouring triangles); farther, with ``g = (p - o) / h``
+inside the grid, ``phi`` is the trilinear interpolation of the 8 surrounding nodes and ``n`` the normalized
+gradient of that interpolant; beyond the grid the nearest grid point ``b`` stands in: with
+``s = b - phi(b) n(b)`` the estimated closest surface point, ``phi(p) = |p - s|`` and
+``n = (p - s) / |p - s|``.
 """
 
 from __future__ import annotations
@@ -192,6 +194,27 @@ def _sign_by_parity(dist, vertices, faces, origin, h):
 
 
 @inline
+def _feature(x, y, z, t, vertices, faces, dist, s, curvature, tangents):
+    """Classify the closest point ``(x, y, z)`` of triangle ``t``: corner, edge (with its direction) or face."""
+    scale = 1e-9 * max(dist, 1e-3)
+    for i in range(3):
+        v = vertices[faces[t, i]]
+        if (v[0] - x) ** 2 + (v[1] - y) ** 2 + (v[2] - z) ** 2 < scale * scale:
+            curvature[s] = 1.0 / dist
+            return
+    for i in range(3):
+        u, w = vertices[faces[t, i]], vertices[faces[t, (i + 1) % 3]]
+        e0, e1, e2 = w[0] - u[0], w[1] - u[1], w[2] - u[2]
+        length = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+        q0, q1, q2 = x - u[0], y - u[1], z - u[2]
+        c0, c1, c2 = q1 * e2 - q2 * e1, q2 * e0 - q0 * e2, q0 * e1 - q1 * e0
+        if math.sqrt(c0 * c0 + c1 * c1 + c2 * c2) < scale * length:
+            curvature[s] = 1.0 / dist
+            tangents[s, 0], tangents[s, 1], tangents[s, 2] = e0 / length, e1 / length, e2 / length
+            return
+
+
+@inline
 def _trilinear(grid, g0, g1, g2):
     """``(phi, dphi/dg0, dphi/dg1, dphi/dg2)`` at grid coordinates inside the grid."""
     nx, ny, nz = grid.shape
@@ -218,14 +241,14 @@ def _trilinear(grid, g0, g1, g2):
 
 
 @njit
-def lookup(points, grid, owner, origin, h, band, vertices, faces, neighbors, phi, normals, curvature):
-    """Write ``phi`` (P,) [m], unit gradients ``normals`` (P, 3) and curvature factors (P,) at ``points``.
+def lookup(points, grid, owner, origin, h, band, vertices, faces, neighbors, phi, normals, curvature, tangents):
+    """Write ``phi`` (P,) [m], unit gradients ``normals`` (P, 3) and Hessian terms at ``points`` (P, 3).
 
-    Within ``band`` [m] of the surface the distance is exact: the closest of the triangles that own the 8
-    surrounding nodes, improved by walking to edge-adjacent triangles (``neighbors`` (F, 3), -1 for none)
-    while they are closer, with ``n = +-(p - c) / |p - c|`` (``c`` the closest point) and the curvature factor
-    ``k = 1 / |p - c|`` when ``c`` is on an edge or a corner, ``0`` inside a face (``H = k (I - n n^T)``).
-    Elsewhere the trilinear grid value and gradient, ``k = 0``.
+    Within ``band`` [m] of the surface (inside the grid or beyond it) the distance is exact: the closest of
+    the triangles that own the 8 surrounding (nearest, beyond the grid) nodes, improved by walking to edge-adjacent triangles (``neighbors`` (F, 3), -1 for none)
+    while they are closer, with ``n = +-(p - c) / |p - c|`` (``c`` the closest point) and the Hessian
+    ``H = k (I - n n^T - t t^T)``: ``k = 1 / |p - c|`` when ``c`` is on an edge (``t`` its unit direction) or
+    a corner (``t = 0``), ``k = 0`` inside a face. Elsewhere the trilinear grid value and gradient, ``k = 0``.
     """
     top0, top1, top2 = grid.shape[0] - 1.0, grid.shape[1] - 1.0, grid.shape[2] - 1.0
     nx, ny, nz = grid.shape
@@ -242,8 +265,15 @@ def lookup(points, grid, owner, origin, h, band, vertices, faces, neighbors, phi
         else:
             d0, d1, d2 = 0.0, 0.0, 1.0
         curvature[s] = 0.0
+        tangents[s, 0], tangents[s, 1], tangents[s, 2] = 0.0, 0.0, 0.0
         inside = c0 == g0 and c1 == g1 and c2 == g2
-        if inside and abs(value) < band:
+        estimate, e0, e1, e2 = abs(value), 0.0, 0.0, 0.0
+        if not inside:  # beyond the grid: from the estimated closest surface point
+            e0 = p[0] - (origin[0] + h * c0 - value * d0)
+            e1 = p[1] - (origin[1] + h * c1 - value * d1)
+            e2 = p[2] - (origin[2] + h * c2 - value * d2)
+            estimate = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+        if estimate < band:
             i, j, k = min(int(c0), nx - 2), min(int(c1), ny - 2), min(int(c2), nz - 2)
             best, b0, b1, b2, bt = np.inf, 0.0, 0.0, 0.0, -1
             for di in range(2):
@@ -273,25 +303,15 @@ def lookup(points, grid, owner, origin, h, band, vertices, faces, neighbors, phi
                         best, b0, b1, b2, bt, improved = dist, w0, w1, w2, t, True
                         break
             if bt >= 0 and best > 1e-9:
-                sign = -1.0 if value < 0.0 else 1.0
+                sign = -1.0 if (value < 0.0 and inside) else 1.0
                 phi[s] = sign * best
                 normals[s, 0], normals[s, 1], normals[s, 2] = sign * b0 / best, sign * b1 / best, sign * b2 / best
-                a, b, c = vertices[faces[bt, 0]], vertices[faces[bt, 1]], vertices[faces[bt, 2]]
-                f0 = (b[1] - a[1]) * (c[2] - a[2]) - (b[2] - a[2]) * (c[1] - a[1])
-                f1 = (b[2] - a[2]) * (c[0] - a[0]) - (b[0] - a[0]) * (c[2] - a[2])
-                f2 = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
-                fn = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
-                if fn > 0.0 and abs(f0 * b0 + f1 * b1 + f2 * b2) < (1.0 - 1e-9) * fn * best:
-                    curvature[s] = 1.0 / best  # closest point on an edge or a corner
+                _feature(p[0] - b0, p[1] - b1, p[2] - b2, bt, vertices, faces, best, s, curvature, tangents)
                 continue
         if inside:
             phi[s] = value
             normals[s, 0], normals[s, 1], normals[s, 2] = d0, d1, d2
             continue
-        # outside the grid: distance to the estimated closest surface point
-        w0 = p[0] - (origin[0] + h * c0 - value * d0)
-        w1 = p[1] - (origin[1] + h * c1 - value * d1)
-        w2 = p[2] - (origin[2] + h * c2 - value * d2)
-        dist = max(math.sqrt(w0 * w0 + w1 * w1 + w2 * w2), 1e-12)
+        dist = max(estimate, 1e-12)  # far beyond the grid: the estimated closest surface point
         phi[s] = dist
-        normals[s, 0], normals[s, 1], normals[s, 2] = w0 / dist, w1 / dist, w2 / dist
+        normals[s, 0], normals[s, 1], normals[s, 2] = e0 / dist, e1 / dist, e2 / dist

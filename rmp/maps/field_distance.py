@@ -1,12 +1,13 @@
 r"""Task rows of the control spheres against *field* obstacles: meshes and point clouds.
 
 A field obstacle answers, for all sphere centres ``c_s`` at once, its signed distance ``phi`` [m], unit
-gradient ``n`` and Hessian factor ``k`` (``H = k (I - n n^T)``) through ``field_query(centers, phi, n, k)``
+gradient ``n`` and Hessian ``H = k (I - n n^T - t t^T)`` (a factor ``k`` and a unit or zero direction ``t``)
+through ``field_query(centers, phi, n, k, t)``
 (:class:`rmp.geometry.Mesh`, :class:`rmp.geometry.PointCloud`). The clearance task of sphere ``s`` is
 ``x = phi(c_s) - r_s`` with, for a static obstacle,
 
 - Jacobian ``J = n^T J_c``, velocity ``x_dot = n^T c_dot``,
-- curvature ``Jdot q_dot = n^T Jdot_c q_dot + k (|c_dot|^2 - (n . c_dot)^2)``.
+- curvature ``Jdot q_dot = n^T Jdot_c q_dot + k (|c_dot|^2 - (n . c_dot)^2 - (t . c_dot)^2)``.
 """
 
 from __future__ import annotations
@@ -23,8 +24,8 @@ def is_field(obstacle) -> bool:
 
 
 @njit
-def field_rows(c, radii, joints, supports, Jt, dJt, v, phi, n, k, cutoff, pairs, obstacle_index):
-    """Task rows of the (sphere, field) pairs closer than ``cutoff``; ``phi``, ``k`` (F, S), ``n`` (F, S, 3).
+def field_rows(c, radii, joints, supports, Jt, dJt, v, phi, n, k, t, cutoff, pairs, obstacle_index):
+    """Task rows of the (sphere, field) pairs closer than ``cutoff``; ``phi``, ``k`` (F, S), ``n``, ``t`` (F, S, 3).
 
     Returns ``(x, x_dot, J, Jdot_v)`` like :func:`rmp.maps.sphere_distance.clearances`, the smallest clearance
     and its ``(sphere, field)`` indices; ``pairs[:A]`` get ``(sphere, obstacle_index[field])``.
@@ -52,7 +53,8 @@ def field_rows(c, radii, joints, supports, Jt, dJt, v, phi, n, k, cutoff, pairs,
                 ready = True
             n0, n1, n2 = n[f, s, 0], n[f, s, 1], n[f, s, 2]
             nr = n0 * c_dot[0] + n1 * c_dot[1] + n2 * c_dot[2]
-            quad = k[f, s] * (c_dot[0] * c_dot[0] + c_dot[1] * c_dot[1] + c_dot[2] * c_dot[2] - nr * nr)
+            tr = t[f, s, 0] * c_dot[0] + t[f, s, 1] * c_dot[1] + t[f, s, 2] * c_dot[2]
+            quad = k[f, s] * (c_dot[0] * c_dot[0] + c_dot[1] * c_dot[1] + c_dot[2] * c_dot[2] - nr * nr - tr * tr)
             x[a, 0] = phi[f, s] - radii[s]
             xd[a, 0] = nr
             jdv[a, 0] = n0 * jdv_c[0] + n1 * jdv_c[1] + n2 * jdv_c[2] + quad
@@ -71,9 +73,10 @@ class FieldTerms:
         self.index = np.asarray(index, dtype=np.int64)
         F = len(self.fields)
         self.phi, self.n, self.k = np.empty((F, spheres)), np.empty((F, spheres, 3)), np.empty((F, spheres))
+        self.t = np.zeros((F, spheres, 3))
         self.pairs = np.zeros((F * spheres, 2), dtype=np.int64)
 
     def query(self, centers: np.ndarray) -> None:
         """Ask every field for its terms at the centres."""
         for f, field in enumerate(self.fields):
-            field.field_query(centers, self.phi[f], self.n[f], self.k[f])
+            field.field_query(centers, self.phi[f], self.n[f], self.k[f], self.t[f])

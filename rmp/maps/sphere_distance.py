@@ -118,6 +118,7 @@ class SphereObstacleDistance:
             terms.phi,
             terms.n,
             terms.k,
+            terms.t,
             self.cutoff,
             terms.pairs,
             terms.index,

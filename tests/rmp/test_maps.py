@@ -165,3 +165,53 @@ def test_link_pair_cutoff_keeps_the_pairs_within_it(any_robot, seed):
         state = cut.compute(kin)
         assert cut.min_distance == pytest.approx(full.min_distance, abs=1e-12)
         np.testing.assert_allclose(np.sort(state.x[:, 0]), np.sort(x[x < cutoff]), atol=1e-12)
+
+
+def _field_obstacles():
+    from scenarios.world_bench import box_mesh, box_surface_points
+
+    mesh = box_mesh(4)
+    mesh.exact_band_m = 2.0  # every sphere on the exact path (closest triangle)
+    return {
+        "mesh": [mesh],
+        "cloud": [rmp.PointCloud(box_surface_points(3000))],
+        "mixed": [rmp.Sphere([0.4, 0.1, 0.5], 0.1), mesh, rmp.PointCloud(box_surface_points(500, seed=1))],
+    }
+
+
+FIELD_SETS = _field_obstacles()
+
+
+@pytest.mark.parametrize("kind", sorted(FIELD_SETS))
+@pytest.mark.parametrize("seed", range(3))
+def test_sphere_field_distance(any_robot, kind, seed):
+    rng = np.random.default_rng(200 + seed)
+    fd_check(any_robot, SphereObstacleDistance(_spheres(any_robot, rng), FIELD_SETS[kind]), seed)
+
+
+def test_mixed_obstacles_report_indices_in_the_order_given(panda):
+    rng = np.random.default_rng(5)
+    q, v = random_state(panda, rng)
+    kin = Kinematics(panda.model)
+    obstacles = FIELD_SETS["mixed"]
+    whole = SphereObstacleDistance(panda.spheres, obstacles)
+    whole.bind(kin)
+    kin.compute(q, v)
+    state = whole.compute(kin)
+    for index, obstacle in enumerate(obstacles):
+        alone = SphereObstacleDistance(panda.spheres, [obstacle])
+        alone.bind(kin)
+        part = alone.compute(kin)
+        mine = whole.obstacle_index == index
+        np.testing.assert_array_equal(whole.sphere_index[mine], alone.sphere_index)
+        np.testing.assert_allclose(state.x[mine], part.x)
+    best = min(range(3), key=lambda i: _alone_min(panda, kin, obstacles[i]))
+    assert whole.min_pair[1] == best
+    assert whole.min_distance == pytest.approx(_alone_min(panda, kin, obstacles[best]))
+
+
+def _alone_min(robot, kin, obstacle):
+    m = SphereObstacleDistance(robot.spheres, [obstacle])
+    m.bind(kin)
+    m.compute(kin)
+    return m.min_distance
