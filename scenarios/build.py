@@ -3,8 +3,8 @@
 The flow always has, in this order: ``target_rmp`` (the tool position), ``axis_target_rmp`` (only if a target
 asks for an orientation), ``cspace_target_rmp`` (posture: the start configuration), ``joint_limit_rmp``,
 ``joint_velocity_cap_rmp``, ``damping_rmp``, ``collision_rmp`` (only with obstacles) and
-``self_collision_rmp``; then ``detour_rmp`` (only with primitive obstacles, when the resolver is stochastic or the
-scenario has a ``[leaves.detour_rmp]`` table). ``[leaves.NAME]`` tables override their parameters.
+``self_collision_rmp``; then ``detour_rmp`` (only with primitive obstacles, when the resolver is stochastic or
+the scenario has a ``[leaves.detour_rmp]`` table). ``[leaves.NAME]`` tables override their parameters.
 
 With ``[[cameras]]`` the collision leaf starts without obstacles: it gets the point cloud of each depth image
 (:mod:`scenarios.cameras`), never the obstacles themselves.

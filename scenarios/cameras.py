@@ -10,8 +10,9 @@ OSMesa), linearized to the depth along the optical axis [m]:
 and :meth:`rmp.geometry.PointCloud.from_depth` back-projects it with ``fx = fy = (height / 2) /
 tan(fovy / 2)``, ``cx = (width - 1) / 2``, ``cy = (height - 1) / 2`` and the pose MuJoCo rendered from.
 Only the obstacle geom group (:data:`robots.mujoco_model.OBSTACLE_GROUP`) is drawn, opaque: the robot and
-the floor are not in the image, so the robot is never seen as an obstacle (nor does it occlude one). The clouds of
-all cameras are merged and replace the collision leaf's obstacles; the flow never sees the true geometry.
+the floor are not in the image, so the robot is never seen as an obstacle (nor does it occlude one). The
+clouds of all cameras are merged and replace the collision leaf's obstacles; the flow never sees the true
+geometry.
 """
 
 from __future__ import annotations
@@ -49,8 +50,8 @@ class DepthCameras:
     """
 
     def __init__(self, model: mujoco.MjModel, specs: Sequence):
-        from viz.snapshot import _gl_context, _NoContextError
         from viz.errors import VizUnavailable
+        from viz.snapshot import _gl_context, _NoContextError
 
         self.model, self.specs = model, list(specs)
         width = max(spec.width for spec in self.specs)

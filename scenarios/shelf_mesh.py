@@ -1,8 +1,8 @@
-"""The shelf of the ``shelf_mesh_reach`` scenario, generated as a binary STL (``python -m scenarios.shelf_mesh``).
+"""The shelf of the ``shelf_mesh_reach`` scenario as a binary STL (``python -m scenarios.shelf_mesh``).
 
 Five boards (bottom, top, back, left, right side) as closed boxes in the shelf's frame: origin on the
-floor under the middle of the shelf, ``x`` into the shelf (the open side faces ``-x``), ``z`` up. The sides and
-the back stand on the floor; the boards touch but do not overlap, so every piece is one convex part.
+floor under the middle of the shelf, ``x`` into the shelf (the open side faces ``-x``), ``z`` up. The sides
+and the back stand on the floor; the boards touch but do not overlap, so every piece is one convex part.
 ``scenarios/builtin/shelf.stl`` is this module's output (a test checks that they agree).
 """
 

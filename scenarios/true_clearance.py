@@ -78,7 +78,9 @@ class TrueClearance:
         """The smallest link/obstacle distance [m] at configuration ``q`` (``inf`` without obstacles)."""
         if not self._obstacles:
             return math.inf
-        pin.updateGeometryPlacements(self._model, self._data, self._geometry, self._gdata, np.asarray(q, float))
+        pin.updateGeometryPlacements(
+            self._model, self._data, self._geometry, self._gdata, np.asarray(q, float)
+        )
         best = math.inf
         for link, placement in zip(self._links, self._gdata.oMg, strict=True):
             link_placement = coal.Transform3s(placement.rotation, placement.translation)

@@ -108,7 +108,9 @@ class Scene:
             geometry = shapes.geometry(obstacle)
             if isinstance(geometry, mg.PointsGeometry):  # a point cloud: points, no shell
                 node["body"].set_object(mg.Points(geometry, mg.PointsMaterial(size=0.008, color=CLOUD_COLOR)))
-                node["highlight"].set_object(mg.Points(geometry, mg.PointsMaterial(size=0.012, color=HIGHLIGHT_COLOR)))
+                node["highlight"].set_object(
+                    mg.Points(geometry, mg.PointsMaterial(size=0.012, color=HIGHLIGHT_COLOR))
+                )
             else:
                 node["body"].set_object(geometry, _material(OBSTACLE_COLOR, 0.85))
                 node["highlight"].set_object(geometry, _material(HIGHLIGHT_COLOR, 0.6))

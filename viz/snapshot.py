@@ -161,8 +161,10 @@ def render_array(
 
 
 def _cloud_points(obstacles: Sequence, points) -> np.ndarray:
-    """The points to draw: those of point-cloud obstacles and ``points``, subsampled (seeded) to the budget."""
-    clouds = [np.asarray(ob.points) for ob in obstacles if hasattr(ob, "field_query") and hasattr(ob, "radius")]
+    """The points to draw: those of point-cloud obstacles and ``points``, subsampled (seeded) to a budget."""
+    clouds = [
+        np.asarray(ob.points) for ob in obstacles if hasattr(ob, "field_query") and hasattr(ob, "radius")
+    ]
     if points is not None:
         clouds.append(np.asarray(points, dtype=float).reshape(-1, 3))
     if not clouds:

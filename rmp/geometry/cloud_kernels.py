@@ -11,9 +11,10 @@ Query at ``p`` (in cell ``c``, clamped to the grid): the exact nearest of the po
 ``c`` (its own cell first, then only the neighbours closer than the best point so far), which is the true
 nearest point whenever it is closer than ``h``; if that is not certain, the 27 cells' candidates are
 compared too, and if the best so far is closer than ``exact`` [m], the points in the 27 cells around it
-(the true nearest point of a surface lies next to it). The answer is exact near the cloud (where it matters) and farther
-away the distance to a point of the cloud (never below the true one), typically within a cell size of it
-(tested); beyond the grid (more than the margin from every point) the nearest grid cell stands in.
+(the true nearest point of a surface lies next to it). The answer is exact near the cloud (where it
+matters) and farther away the distance to a point of the cloud (never below the true one), typically within
+a cell size of it (tested); beyond the grid (more than the margin from every point) the nearest grid cell
+stands in.
 """
 
 from __future__ import annotations
@@ -176,7 +177,11 @@ def query(centers, ordered, start, candidate, origin, h, shape, radius, exact, p
                         if gb + _gap(p2, origin[2] + h * cc, h) >= best:
                             continue
                         for k in range(start[flat], start[flat + 1]):
-                            d = (ordered[k, 0] - p0) ** 2 + (ordered[k, 1] - p1) ** 2 + (ordered[k, 2] - p2) ** 2
+                            d = (
+                                (ordered[k, 0] - p0) ** 2
+                                + (ordered[k, 1] - p1) ** 2
+                                + (ordered[k, 2] - p2) ** 2
+                            )
                             if d < best:
                                 best, kbest = d, k
         if kbest < 0:

@@ -48,7 +48,12 @@ class PointCloud:
     """
 
     def __init__(
-        self, points, radius: float = 0.01, cell_m: float = 0.01, margin_m: float = 0.05, exact_m: float = 0.15
+        self,
+        points,
+        radius: float = 0.01,
+        cell_m: float = 0.01,
+        margin_m: float = 0.05,
+        exact_m: float = 0.15,
     ):
         points = np.ascontiguousarray(points, dtype=float)
         if points.ndim != 2 or points.shape[1] != 3:
@@ -119,7 +124,14 @@ class PointCloud:
 
     @classmethod
     def from_depth(
-        cls, depth, intrinsics, camera_pose, stride: int = 1, radius: float = 0.01, max_depth_m=np.inf, **index
+        cls,
+        depth,
+        intrinsics,
+        camera_pose,
+        stride: int = 1,
+        radius: float = 0.01,
+        max_depth_m=np.inf,
+        **index,
     ) -> PointCloud:
         """Back-project a depth image (H, W) [m] (module docstring); every ``stride``-th pixel each way.
 
@@ -199,7 +211,9 @@ def read_points_file(path) -> np.ndarray:
     points = points.astype(float)
     bad = ~np.isfinite(points).all(axis=1)
     if bad.any():
-        raise GeometryFileError(path, f"{int(bad.sum())} point(s) are not finite (first: row {int(np.argmax(bad))})")
+        raise GeometryFileError(
+            path, f"{int(bad.sum())} point(s) are not finite (first: row {int(np.argmax(bad))})"
+        )
     return points
 
 

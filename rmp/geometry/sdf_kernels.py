@@ -1,5 +1,6 @@
-r"""Compiled kernels of a triangle mesh's signed distance grid: exact point-triangle distance, the grid's
-construction, and the trilinear lookup of distance and gradient.
+r"""Compiled kernels of a triangle mesh's signed distance grid.
+
+Exact point-triangle distance, the grid's construction, and the lookup of distance and gradient.
 
 Construction on a regular grid of nodes ``o + h (i, j, k)``:
 
@@ -67,7 +68,9 @@ def closest_on_triangle(p, a, b, c):
 
 @inline
 def _triangle_distance(p, tri, vertices, faces):
-    x, y, z = closest_on_triangle(p, vertices[faces[tri, 0]], vertices[faces[tri, 1]], vertices[faces[tri, 2]])
+    x, y, z = closest_on_triangle(
+        p, vertices[faces[tri, 0]], vertices[faces[tri, 1]], vertices[faces[tri, 2]]
+    )
     return math.sqrt((p[0] - x) ** 2 + (p[1] - y) ** 2 + (p[2] - z) ** 2)
 
 
@@ -195,7 +198,7 @@ def _sign_by_parity(dist, vertices, faces, origin, h):
 
 @inline
 def _feature(x, y, z, t, vertices, faces, dist, s, curvature, tangents):
-    """Classify the closest point ``(x, y, z)`` of triangle ``t``: corner, edge (with its direction) or face."""
+    """Classify the closest point ``(x, y, z)`` of triangle ``t``: corner, edge (and its direction), face."""
     scale = 1e-9 * max(dist, 1e-3)
     for i in range(3):
         v = vertices[faces[t, i]]
@@ -241,12 +244,15 @@ def _trilinear(grid, g0, g1, g2):
 
 
 @njit
-def lookup(points, grid, owner, origin, h, band, vertices, faces, neighbors, phi, normals, curvature, tangents):
+def lookup(
+    points, grid, owner, origin, h, band, vertices, faces, neighbors, phi, normals, curvature, tangents
+):
     """Write ``phi`` (P,) [m], unit gradients ``normals`` (P, 3) and Hessian terms at ``points`` (P, 3).
 
     Within ``band`` [m] of the surface (inside the grid or beyond it) the distance is exact: the closest of
-    the triangles that own the 8 surrounding (nearest, beyond the grid) nodes, improved by walking to edge-adjacent triangles (``neighbors`` (F, 3), -1 for none)
-    while they are closer, with ``n = +-(p - c) / |p - c|`` (``c`` the closest point) and the Hessian
+    the triangles that own the 8 surrounding (nearest, beyond the grid) nodes, improved by walking to
+    edge-adjacent triangles (``neighbors`` (F, 3), -1 for none) while they are closer, with
+    ``n = +-(p - c) / |p - c|`` (``c`` the closest point) and the Hessian
     ``H = k (I - n n^T - t t^T)``: ``k = 1 / |p - c|`` when ``c`` is on an edge (``t`` its unit direction) or
     a corner (``t = 0``), ``k = 0`` inside a face. Elsewhere the trilinear grid value and gradient, ``k = 0``.
     """
@@ -305,7 +311,11 @@ def lookup(points, grid, owner, origin, h, band, vertices, faces, neighbors, phi
             if bt >= 0 and best > 1e-9:
                 sign = -1.0 if (value < 0.0 and inside) else 1.0
                 phi[s] = sign * best
-                normals[s, 0], normals[s, 1], normals[s, 2] = sign * b0 / best, sign * b1 / best, sign * b2 / best
+                normals[s, 0], normals[s, 1], normals[s, 2] = (
+                    sign * b0 / best,
+                    sign * b1 / best,
+                    sign * b2 / best,
+                )
                 _feature(p[0] - b0, p[1] - b1, p[2] - b2, bt, vertices, faces, best, s, curvature, tangents)
                 continue
         if inside:

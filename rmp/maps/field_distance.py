@@ -25,7 +25,9 @@ def is_field(obstacle) -> bool:
 
 @njit
 def field_rows(c, radii, joints, supports, Jt, dJt, v, phi, n, k, t, cutoff, pairs, obstacle_index):
-    """Task rows of the (sphere, field) pairs closer than ``cutoff``; ``phi``, ``k`` (F, S), ``n``, ``t`` (F, S, 3).
+    """Task rows of the (sphere, field) pairs closer than ``cutoff``.
+
+    ``phi``, ``k`` are (F, S), ``n``, ``t`` (F, S, 3).
 
     Returns ``(x, x_dot, J, Jdot_v)`` like :func:`rmp.maps.sphere_distance.clearances`, the smallest clearance
     and its ``(sphere, field)`` indices; ``pairs[:A]`` get ``(sphere, obstacle_index[field])``.
@@ -54,7 +56,9 @@ def field_rows(c, radii, joints, supports, Jt, dJt, v, phi, n, k, t, cutoff, pai
             n0, n1, n2 = n[f, s, 0], n[f, s, 1], n[f, s, 2]
             nr = n0 * c_dot[0] + n1 * c_dot[1] + n2 * c_dot[2]
             tr = t[f, s, 0] * c_dot[0] + t[f, s, 1] * c_dot[1] + t[f, s, 2] * c_dot[2]
-            quad = k[f, s] * (c_dot[0] * c_dot[0] + c_dot[1] * c_dot[1] + c_dot[2] * c_dot[2] - nr * nr - tr * tr)
+            quad = k[f, s] * (
+                c_dot[0] * c_dot[0] + c_dot[1] * c_dot[1] + c_dot[2] * c_dot[2] - nr * nr - tr * tr
+            )
             x[a, 0] = phi[f, s] - radii[s]
             xd[a, 0] = nr
             jdv[a, 0] = n0 * jdv_c[0] + n1 * jdv_c[1] + n2 * jdv_c[2] + quad

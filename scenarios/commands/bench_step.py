@@ -14,9 +14,9 @@ def register(subparsers) -> None:
         description=(
             "Time flow.step on the Panda: target + joint limits + damping ('reach'), plus collision "
             "avoidance of every control sphere against 1, 5, 10, 20 and 50 sphere obstacles ('reach_avoid'), "
-            "with each resolver; Pinocchio's kinematics pass alone ('kinematics') as the floor; one pillar as a "
-            "box ('reach_box'), a point cloud of 1k/10k/100k points ('reach_cloud') and a mesh of 1k/10k "
-            "triangles ('reach_mesh'), and the cost of a new 100k-point frame ('cloud_update'); and the "
+            "with each resolver; Pinocchio's kinematics pass alone ('kinematics') as the floor; one pillar "
+            "as a box ('reach_box'), a point cloud of 1k/10k/100k points ('reach_cloud') and a mesh of "
+            "1k/10k triangles ('reach_mesh'), the cost of a new 100k-point frame ('cloud_update'); and the "
             "Wasserstein resolver with 1, 2 and 4 stochastic leaves and K = 16, 32, 64 samples "
             "('wasserstein_S' rows, K in the obstacles column)."
         ),

@@ -44,7 +44,9 @@ def _coal_distances(mesh, points):
     ball, out = coal.Sphere(1e-9), []
     for p in points:
         result = coal.DistanceResult()
-        d = coal.distance(bvh, coal.Transform3s(), ball, coal.Transform3s(np.eye(3), p), coal.DistanceRequest(), result)
+        d = coal.distance(
+            bvh, coal.Transform3s(), ball, coal.Transform3s(np.eye(3), p), coal.DistanceRequest(), result
+        )
         out.append(d)
     return np.array(out)
 
@@ -109,7 +111,11 @@ def test_subdivided_box_is_closed_and_exact():
     mesh = box_mesh(5)
     assert mesh.closed and len(mesh.faces) == 6 * 2 * 25
     p = np.array([[0.42, -0.16, 0.56], [0.5, -0.1, 0.3]])
-    np.testing.assert_allclose(mesh.distances(p), all_distances(p, *pack([rmp.Box([0.42, -0.16, 0.25], [0.04, 0.04, 0.25])]))[:, 0], atol=1e-9)
+    np.testing.assert_allclose(
+        mesh.distances(p),
+        all_distances(p, *pack([rmp.Box([0.42, -0.16, 0.25], [0.04, 0.04, 0.25])]))[:, 0],
+        atol=1e-9,
+    )
 
 
 def _write_formats(folder, triangles):
@@ -117,11 +123,20 @@ def _write_formats(folder, triangles):
     (folder / "m.stl").write_bytes(stl_bytes(triangles))
     lines = ["solid m"]
     for tri in triangles:
-        lines += ["facet normal 0 0 0", "outer loop", *[f"vertex {x} {y} {z}" for x, y, z in tri], "endloop", "endfacet"]
+        lines += [
+            "facet normal 0 0 0",
+            "outer loop",
+            *[f"vertex {x} {y} {z}" for x, y, z in tri],
+            "endloop",
+            "endfacet",
+        ]
     (folder / "ascii.stl").write_text("\n".join([*lines, "endsolid m", ""]))
     obj = [f"v {x} {y} {z}" for x, y, z in vertices] + [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]
     (folder / "m.obj").write_text("\n".join(obj) + "\n")
-    header = f"ply\nformat ascii 1.0\nelement vertex {len(vertices)}\nproperty float x\nproperty float y\nproperty float z\nelement face {len(faces)}\nproperty list uchar int vertex_indices\nend_header\n"
+    header = (
+        f"ply\nformat ascii 1.0\nelement vertex {len(vertices)}\nproperty float x\nproperty float y\n"
+        f"property float z\nelement face {len(faces)}\nproperty list uchar int vertex_indices\nend_header\n"
+    )
     body = [f"{x} {y} {z}" for x, y, z in vertices] + [f"3 {a} {b} {c}" for a, b, c in faces]
     (folder / "m.ply").write_text(header + "\n".join(body) + "\n")
     return ["m.stl", "ascii.stl", "m.obj", "m.ply"]
@@ -146,7 +161,12 @@ def test_every_format_reads_the_same_mesh(tmp_path):
         ("absent.stl", None, "no such file"),
         ("empty.stl", b"", "empty"),
         ("shape.xyz", b"1 2 3\n", "unknown mesh extension '.xyz'"),
-        ("points.ply", b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n", "no faces"),
+        (
+            "points.ply",
+            b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+            b"end_header\n0 0 0\n1 0 0\n0 1 0\n",
+            "no faces",
+        ),
         ("garbage.obj", b"this is not a mesh\n", "cannot read it as a mesh"),
     ],
 )

@@ -91,7 +91,9 @@ def test_from_depth_back_projects_and_ignores_empty_pixels():
     cloud = rmp.PointCloud.from_depth(depth, (fx, fy, cx, cy), pose)
     assert len(cloud) == 48 * 64 - 64 - 5 - 3
     np.testing.assert_allclose(cloud.points[:, 0], 2.1)  # every return on the plane 2 m ahead
-    strided = rmp.PointCloud.from_depth(depth, np.array([[fx, 0, cx], [0, fy, cy], [0, 0, 1]]), pose, stride=4)
+    strided = rmp.PointCloud.from_depth(
+        depth, np.array([[fx, 0, cx], [0, fy, cy], [0, 0, 1]]), pose, stride=4
+    )
     assert len(strided) == 12 * 16 - 16  # rows 0, 4, 8, ...: only row 0 is empty
     centre = np.zeros((48, 64))
     centre[23, 31] = 1.0
@@ -111,8 +113,13 @@ def test_bad_points_are_rejected():
 def test_point_files(tmp_path):
     points = box_surface_points(500)
     np.save(tmp_path / "p.npy", points)
-    ascii_ply = "ply\nformat ascii 1.0\nelement vertex 500\nproperty double x\nproperty double y\nproperty double z\nend_header\n"
-    (tmp_path / "a.ply").write_text(ascii_ply + "\n".join(" ".join(repr(float(x)) for x in row) for row in points) + "\n")
+    ascii_ply = (
+        "ply\nformat ascii 1.0\nelement vertex 500\nproperty double x\nproperty double y\n"
+        "property double z\nend_header\n"
+    )
+    (tmp_path / "a.ply").write_text(
+        ascii_ply + "\n".join(" ".join(repr(float(x)) for x in row) for row in points) + "\n"
+    )
     header = (
         "ply\nformat binary_little_endian 1.0\nelement vertex 500\nproperty float x\nproperty float y\n"
         "property float z\nproperty uchar red\nend_header\n"
