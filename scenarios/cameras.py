@@ -7,8 +7,9 @@ OSMesa), linearized to the depth along the optical axis [m]:
 
     d = near / (1 - z (1 - near / far)),   z the depth-buffer value in [0, 1],
 
-and :meth:`rmp.geometry.PointCloud.from_depth` back-projects it with ``fx = fy = (height / 2) /
-tan(fovy / 2)``, ``cx = (width - 1) / 2``, ``cy = (height - 1) / 2`` and the pose MuJoCo rendered from.
+and :func:`rmp.geometry.point_cloud.depth_points` (as :meth:`rmp.geometry.PointCloud.from_depth`)
+back-projects it with ``fx = fy = (height / 2) / tan(fovy / 2)``, ``cx = (width - 1) / 2``,
+``cy = (height - 1) / 2`` and the pose MuJoCo rendered from (the average of its two eyes).
 Only the obstacle geom group (:data:`robots.mujoco_model.OBSTACLE_GROUP`) is drawn, opaque: the robot and
 the floor are not in the image, so the robot is never seen as an obstacle (nor does it occlude one). The
 clouds of all cameras are merged and replace the collision leaf's obstacles; the flow never sees the true
@@ -24,6 +25,7 @@ import mujoco
 import numpy as np
 
 from rmp.geometry import PointCloud
+from rmp.geometry.point_cloud import depth_points
 from robots.mujoco_model import OBSTACLE_GROUP
 
 
@@ -70,6 +72,8 @@ class DepthCameras:
             model.vis.quality.offsamples = samples
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._render)
         self._scene = mujoco.MjvScene(model, maxgeom=1000)
+        for flag in ("mjRND_SHADOW", "mjRND_REFLECTION", "mjRND_SKYBOX", "mjRND_FOG", "mjRND_HAZE"):
+            self._scene.flags[getattr(mujoco.mjtRndFlag, flag)] = 0  # depth only: skip the costly passes
         self._option = mujoco.MjvOption()
         self._option.geomgroup[:] = 0
         self._option.geomgroup[OBSTACLE_GROUP] = 1
@@ -120,8 +124,7 @@ class DepthCameras:
         fy = 0.5 * spec.height / math.tan(math.radians(spec.fovy_deg) / 2.0)
         intrinsics = (fy, fy, (spec.width - 1) / 2.0, (spec.height - 1) / 2.0)
         limit = min(spec.max_range_m, 0.999 * far)
-        cloud = PointCloud.from_depth(depth, intrinsics, pose, stride=spec.stride, max_depth_m=limit)
-        return (cloud.points,)
+        return (depth_points(depth, intrinsics, pose, stride=spec.stride, max_depth_m=limit),)
 
     def close(self) -> None:
         """Free the GL resources."""

@@ -81,6 +81,7 @@ def render_array(
     targets: Sequence[np.ndarray] = (),
     floor: bool = True,
     points: np.ndarray | None = None,
+    azimuth_deg: float = CAMERA_AZIMUTH_DEG,
 ) -> np.ndarray:
     """Render ``robot`` at configuration ``q`` among ``obstacles``; return RGB pixels ``(height, width, 3)``.
 
@@ -94,6 +95,7 @@ def render_array(
         floor: draw the floor.
         points: extra points (N, 3) [m] drawn as small blue balls (e.g. a depth camera's cloud); the points of
             point-cloud obstacles are drawn too (their MuJoCo geom is their convex hull).
+        azimuth_deg: the camera's azimuth about the vertical through the point it looks at [deg].
 
     Raises:
         VizUnavailable: if no offscreen OpenGL backend works in this process.
@@ -127,7 +129,7 @@ def render_array(
         camera.type = mujoco.mjtCamera.mjCAMERA_FREE
         camera.lookat[:] = CAMERA_LOOKAT_M
         camera.distance = CAMERA_DISTANCE_M
-        camera.azimuth = CAMERA_AZIMUTH_DEG
+        camera.azimuth = float(azimuth_deg)
         camera.elevation = CAMERA_ELEVATION_DEG
         scene = mujoco.MjvScene(model, maxgeom=10000 + MAX_DRAWN_POINTS)
         mujoco.mjv_updateScene(
@@ -199,6 +201,7 @@ def render_png(
     *,
     targets: Sequence[np.ndarray] = (),
     points: np.ndarray | None = None,
+    azimuth_deg: float = CAMERA_AZIMUTH_DEG,
 ) -> Path:
     """Render ``robot`` at ``q`` among ``obstacles`` (see :func:`render_array`) and write a PNG to ``path``.
 
@@ -214,7 +217,16 @@ def render_png(
     """
     path = Path(path)
     try:
-        pixels = render_array(robot, q, obstacles, width=width, height=height, targets=targets, points=points)
+        pixels = render_array(
+            robot,
+            q,
+            obstacles,
+            width=width,
+            height=height,
+            targets=targets,
+            points=points,
+            azimuth_deg=azimuth_deg,
+        )
     except VizUnavailable as error:
         cause = error.__cause__
         if not (isinstance(cause, _NoContextError) and cause.retry_in_child):

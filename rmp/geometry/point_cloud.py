@@ -145,26 +145,8 @@ class PointCloud:
             **index: ``cell_m``, ``margin_m``, ``exact_m`` of :class:`PointCloud`.
 
         """
-        depth = np.asarray(depth, dtype=float)
-        if depth.ndim != 2:
-            raise ShapeError("depth", "(H, W)", depth.shape)
-        K = np.asarray(intrinsics, dtype=float)
-        fx, fy, cx, cy = (K[0, 0], K[1, 1], K[0, 2], K[1, 2]) if K.shape == (3, 3) else K.reshape(4)
-        pose = np.asarray(camera_pose, dtype=float)
-        if pose.shape != (4, 4):
-            raise ShapeError("camera_pose", (4, 4), pose.shape)
-        if not np.isfinite(pose).all() or not np.isfinite([fx, fy, cx, cy]).all():
-            raise NonFiniteError("camera_pose and intrinsics must be finite")
-        stride = int(stride)
-        if stride < 1:
-            raise ShapeError("stride (>= 1)", "a positive integer", (stride,))
-        v, u = np.mgrid[0 : depth.shape[0] : stride, 0 : depth.shape[1] : stride]
-        d = depth[::stride, ::stride]
-        keep = np.isfinite(d) & (d > 0.0) & (d < max_depth_m)
-        d, u, v = d[keep], u[keep], v[keep]
-        camera = np.stack([(u - cx) * d / fx, (v - cy) * d / fy, d], axis=1)
-        world = camera @ pose[:3, :3].T + pose[:3, 3]
-        return cls(world, radius=radius, **index)
+        points = depth_points(depth, intrinsics, camera_pose, stride, max_depth_m)
+        return cls(points, radius=radius, **index)
 
     @classmethod
     def from_file(cls, path, radius: float = 0.01, **index) -> PointCloud:
@@ -176,6 +158,30 @@ class PointCloud:
         """
         points = read_points_file(path)
         return cls(points, radius=radius, **index)
+
+
+def depth_points(depth, intrinsics, camera_pose, stride: int = 1, max_depth_m=np.inf) -> np.ndarray:
+    """The world points (N, 3) [m] of a depth image; see :meth:`PointCloud.from_depth` for the arguments."""
+    depth = np.asarray(depth, dtype=float)
+    if depth.ndim != 2:
+        raise ShapeError("depth", "(H, W)", depth.shape)
+    K = np.asarray(intrinsics, dtype=float)
+    fx, fy, cx, cy = (K[0, 0], K[1, 1], K[0, 2], K[1, 2]) if K.shape == (3, 3) else K.reshape(4)
+    pose = np.asarray(camera_pose, dtype=float)
+    if pose.shape != (4, 4):
+        raise ShapeError("camera_pose", (4, 4), pose.shape)
+    if not np.isfinite(pose).all() or not np.isfinite([fx, fy, cx, cy]).all():
+        raise NonFiniteError("camera_pose and intrinsics must be finite")
+    stride = int(stride)
+    if stride < 1:
+        raise ShapeError("stride (>= 1)", "a positive integer", (stride,))
+    v, u = np.mgrid[0 : depth.shape[0] : stride, 0 : depth.shape[1] : stride]
+    d = depth[::stride, ::stride]
+    keep = np.isfinite(d) & (d > 0.0) & (d < max_depth_m)
+    d, u, v = d[keep], u[keep], v[keep]
+    camera = np.stack([(u - cx) * d / fx, (v - cy) * d / fy, d], axis=1)
+    world = camera @ pose[:3, :3].T + pose[:3, 3]
+    return world
 
 
 def read_points_file(path) -> np.ndarray:
