@@ -34,7 +34,8 @@ def test_required_kinds_are_present():
     assert any(len(s.targets) >= 3 for s in scenarios)  # a waypoint sequence
     assert any(t.axis == (0.0, 0.0, -1.0) for s in scenarios for t in s.targets)  # tool down
     types = {o.type for s in scenarios for o in s.obstacles}
-    assert types == {"sphere", "box", "capsule", "plane"}
+    assert types == {"sphere", "box", "capsule", "plane", "mesh"}
+    assert any(s.cameras for s in scenarios)  # an obstacle seen only through a depth camera
     assert not any(s.obstacles for s in scenarios if s.name == "free_reach")
 
 
