@@ -197,8 +197,8 @@ def _snapshot(result, setup, path: str, at: float | None) -> None:
             for i, prim in enumerate(setup.obstacles)
         ]
         cloud = result.extra.get("camera_cloud")
-        points = None if cloud is None else cloud.points
-        render_png(setup.robot, q, obstacles, path, width=640, height=480, points=points)
+        extra = {} if cloud is None else {"points": cloud.points}  # a depth camera's last cloud
+        render_png(setup.robot, q, obstacles, path, width=640, height=480, **extra)
     except Exception as error:  # noqa: BLE001 - a snapshot is a bonus, never fatal
         print(f"warning: snapshot unavailable ({type(error).__name__}: {error})", file=sys.stderr)
 

@@ -41,14 +41,15 @@ def _coal_distances(mesh, points):
     bvh.addVertices(mesh.vertices)
     bvh.addTriangles(mesh.faces)
     bvh.endModel()
-    ball, out = coal.Sphere(1e-9), []
+    ball, out, nearest = coal.Sphere(1e-9), [], []
     for p in points:
         result = coal.DistanceResult()
         d = coal.distance(
             bvh, coal.Transform3s(), ball, coal.Transform3s(np.eye(3), p), coal.DistanceRequest(), result
         )
         out.append(d)
-    return np.array(out)
+        nearest.append(np.array(result.getNearestPoint1()))
+    return np.array(out), np.array(nearest)
 
 
 def test_box_mesh_matches_the_box_primitive(box):
@@ -68,11 +69,16 @@ def test_non_convex_shelf_against_coal_and_brute_force(shelf):
     low, high = shelf.bounds
     p = rng.uniform(low - 0.2, high + 0.2, (600, 3))
     brute = sdf_kernels.brute_distances(p, shelf.vertices, shelf.faces)
-    by_coal = _coal_distances(shelf, p)
+    by_coal, on_surface = _coal_distances(shelf, p)
     np.testing.assert_allclose(brute[by_coal > 1e-6], by_coal[by_coal > 1e-6], atol=1e-7)
     phi = shelf.distances(p)
     near = brute < shelf.exact_band_m - 0.01
     np.testing.assert_allclose(np.abs(phi[near]), brute[near], atol=1e-9)
+    normals = np.empty((len(p), 3))
+    shelf.field_query(p, np.empty(len(p)), normals, np.empty(len(p)))
+    outside = near & (phi > 1e-3)
+    expected = (p - on_surface)[outside] / by_coal[outside, None]
+    np.testing.assert_allclose(normals[outside], expected, atol=1e-6)  # unit, from coal's nearest point
     assert np.max(np.abs(np.abs(phi) - brute)) < shelf.voxel_m
     inside_compartment = np.array([[0.7, 0.0, 0.4], [0.66, 0.1, 0.3]])  # free space inside the shelf
     assert np.all(shelf.distances(inside_compartment) > 0.0)

@@ -1,0 +1,46 @@
+"""The true clearance (collision meshes against obstacles, by coal) agrees with MuJoCo's own distances."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import rmp
+from scenarios.shelf_mesh import shelf_triangles
+from scenarios.sim import Simulator
+from scenarios.true_clearance import TrueClearance
+from scenarios.world_bench import box_surface_points
+from tests.conftest import load_robot, random_state
+
+
+def _obstacles():
+    triangles = shelf_triangles().reshape(-1, 3)
+    shelf = rmp.Mesh(triangles, np.arange(len(triangles)).reshape(-1, 3), position=[0.75, 0.0, 0.0])
+    return [
+        rmp.Box([0.42, -0.16, 0.25], [0.04, 0.04, 0.25]),
+        rmp.Sphere([0.1, 0.45, 0.5], 0.08),
+        shelf,
+        rmp.PointCloud(box_surface_points(2000, center=[-0.3, -0.3, 0.4], half=[0.05, 0.05, 0.1])),
+    ]
+
+
+@pytest.mark.parametrize("robot_name", ["panda", "ur5"])
+def test_true_clearance_matches_mujoco(robot_name):
+    robot = load_robot(robot_name)
+    obstacles = _obstacles()
+    truth = TrueClearance(robot, obstacles)
+    sim = Simulator(robot, obstacles)
+    rng = np.random.default_rng(11)
+    compared = 0
+    for _ in range(12):
+        q, _ = random_state(robot, rng)
+        sim.reset(q)
+        expected = sim.min_clearance(distmax=2.0)
+        got = truth(q)
+        if expected <= 0.0:  # penetration depths are computed differently; signs must agree
+            assert got <= 1e-6
+            continue
+        assert got == pytest.approx(expected, abs=2e-3), (q, got, expected)
+        compared += 1
+    assert compared >= 6
+    assert TrueClearance(robot, [])(robot.home) == np.inf
