@@ -197,7 +197,9 @@ def _snapshot(result, setup, path: str, at: float | None) -> None:
             prim.moved(setup.motions[i].position(t)) if i in setup.motions else prim
             for i, prim in enumerate(setup.obstacles)
         ]
-        render_png(setup.robot, q, obstacles, path, width=640, height=480)
+        cloud = result.extra.get("camera_cloud")
+        extra = {} if cloud is None else {"points": cloud.points}  # a depth camera's last cloud
+        render_png(setup.robot, q, obstacles, path, width=640, height=480, **extra)
     except Exception as error:  # noqa: BLE001 - a snapshot is a bonus, never fatal
         print(f"warning: snapshot unavailable ({type(error).__name__}: {error})", file=sys.stderr)
 
@@ -222,7 +224,11 @@ def summary_text(result) -> str:
     if m["final_orientation_error_rad"] is not None:
         lines[-1] += f", {m['final_orientation_error_rad']:.3f} rad"
     lines.append(
-        f"  min clearance {_mm(m['min_clearance_m'])}, {m['collisions']} collision(s), "
+        f"  min clearance {_mm(m['min_clearance_m'])} (control spheres), "
+        f"true {_mm(m.get('min_true_clearance_m'))} (collision meshes, coal)"
+    )
+    lines.append(
+        f"  {m['collisions']} collision(s), "
         f"{m['joint_limit_violations']} joint-limit violation(s), max |v|/v_max {m['max_velocity_ratio']:.2f}"
     )
     if m["control_step_us_median"] is not None:
