@@ -60,22 +60,26 @@ def chromium():
 
 
 def screenshot(page: Path, out: Path, tmp: Path) -> np.ndarray:
-    """Screenshot ``page`` with headless Chromium (two tries: its zygote is flaky); return RGB pixels."""
+    """Screenshot ``page`` with headless Chromium (three tries: its zygote is flaky); return RGB pixels.
+
+    A recording is about 15 MB of inlined meshes: on a loaded machine parsing it takes tens of seconds, so
+    each try gets 90 s.
+    """
     from PIL import Image
 
     binary = chromium()
-    for attempt in range(2):
+    for attempt in range(3):
         profile = tmp / f"profile{attempt}"
         cmd = [
             "timeout",
-            "30",
+            "90",
             binary,
             *CHROMIUM_FLAGS,
             f"--user-data-dir={profile}",
             f"--screenshot={out}",
             page.resolve().as_uri(),
         ]
-        subprocess.run(cmd, capture_output=True, timeout=60)
+        subprocess.run(cmd, capture_output=True, timeout=120)
         if out.is_file() and out.stat().st_size > 0:
             return np.asarray(Image.open(out).convert("RGB")).astype(float)
     raise AssertionError(f"chromium wrote no screenshot of {page}")
