@@ -10,7 +10,7 @@ Damping(...)
 (7,)
 """
 
-from rmp import centroids, distributions, errors, leaves, maps
+from rmp import centroids, config, distributions, errors, leaves, maps
 from rmp.algebra import Pullback, Rmp, pullback, regularized_solve
 from rmp.flow import Flow, FlowReport
 from rmp.geometry.primitives import Box, Capsule, Plane, Primitive, Sphere
@@ -35,6 +35,7 @@ __all__ = [
     "Sphere",
     "Wasserstein",
     "centroids",
+    "config",
     "distributions",
     "errors",
     "leaves",

@@ -133,6 +133,19 @@ def _leaf(scenario: Scenario, name: str, factory, *args, **kwargs):
         raise ScenarioError("", f"leaves.{name}", str(error)) from None
 
 
+def _padded_limits(scenario: Scenario, robot) -> tuple:
+    """``(q_min, q_max)`` shrunk by ``joint_limit_buffers`` (``(None, None)``: the model's own limits)."""
+    buffers = scenario.joint_limit_buffers
+    if buffers is None:
+        return None, None
+    if len(buffers) != robot.nq:
+        raise ScenarioError(
+            "", "joint_limit_buffers", f"expected {robot.nq} values, one per joint (got {len(buffers)})"
+        )
+    pad = np.asarray(buffers, dtype=float)
+    return robot.model.lowerPositionLimit + pad, robot.model.upperPositionLimit - pad
+
+
 def build_flow(scenario: Scenario, *, resolver: str | None = None, seed: int | None = None) -> Setup:
     """Build robot, resolver, flow and obstacles of ``scenario``.
 
@@ -177,7 +190,7 @@ def build_flow(scenario: Scenario, *, resolver: str | None = None, seed: int | N
         )
         flow.add(orientation_leaf)
     flow.add(_leaf(scenario, "cspace_target_rmp", leaves.CSpaceTarget, posture=q0))
-    flow.add(_leaf(scenario, "joint_limit_rmp", leaves.JointLimits))
+    flow.add(_leaf(scenario, "joint_limit_rmp", leaves.JointLimits, *_padded_limits(scenario, robot)))
     flow.add(_leaf(scenario, "joint_velocity_cap_rmp", leaves.JointVelocityCap))
     flow.add(_leaf(scenario, "damping_rmp", leaves.Damping))
     obstacles = [build_primitive(spec) for spec in scenario.obstacles]

@@ -17,6 +17,7 @@ A scenario is a TOML file::
     [resolver_params]                # keyword arguments of the resolver
     [leaves.target_rmp]              # per-leaf parameter overrides, production RMPflow names
     accel_p_gain = 30.0
+    # joint_limit_buffers = [0.01, ...] # optional: pad each joint's limits on both sides [rad]
 
     [tolerance]
     position_m = 0.01
@@ -217,6 +218,7 @@ class Scenario(_Model):
     resolver: str = "deterministic"
     resolver_params: dict[str, float | int | bool | str] = Field(default_factory=dict)
     leaves: dict[str, dict[str, float]] = Field(default_factory=dict)
+    joint_limit_buffers: list[NonNegative] | None = None
     tolerance: Tolerance = Field(default_factory=Tolerance)
     seed: Annotated[int, Field(ge=0)] = 0
     expect: Literal["success", "stall"] = "success"

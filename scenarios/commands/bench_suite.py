@@ -1,4 +1,11 @@
-"""``rmp bench suite NAME``: run a seeded suite of random scenarios in parallel and print its numbers."""
+"""``rmp bench suite NAME``: run a seeded suite of random scenarios in parallel and print its numbers.
+
+With ``--out results.parquet`` every run is a row of a Parquet table (:mod:`scenarios.results`), written as
+it finishes; a rerun with the same ``--out`` skips the runs already there, and the printed numbers are
+computed from the table's rows. ``--executor ray`` runs on a Ray cluster (:mod:`scenarios.executors`);
+``--config FILE.yaml`` sets leaf and resolver parameters from an RMPflow configuration file.
+Exit status: 0 the suite ran, 2 bad input (nothing is written), 130 interrupted (what finished is kept).
+"""
 
 from __future__ import annotations
 
@@ -6,7 +13,7 @@ import argparse
 import json
 import sys
 
-EXIT_OK, EXIT_BAD_INPUT = 0, 2
+EXIT_OK, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 2, 130
 
 
 def register(subparsers) -> None:
@@ -29,6 +36,7 @@ def register(subparsers) -> None:
     parser.add_argument("--robot", default="panda", help="robot (default panda)")
     parser.add_argument("--workers", type=int, metavar="W", help="worker processes (default: all cores)")
     parser.add_argument("--json", action="store_true", help="print only the numbers as JSON")
+    add_sweep_options(parser)
     parser.add_argument(
         "--compare",
         action="store_true",
@@ -38,11 +46,60 @@ def register(subparsers) -> None:
     parser.set_defaults(func=run)
 
 
+def add_sweep_options(parser, *, out: bool = True) -> None:
+    """``--executor``, ``--address``, ``--config`` (shared with ``rmp tune``) and, if ``out``, ``--out``."""
+    from scenarios.executors import EXECUTORS
+
+    parser.add_argument(
+        "--executor",
+        choices=EXECUTORS,
+        default="local",
+        help="where the runs execute: local (a process pool, default) or ray (Ray tasks)",
+    )
+    parser.add_argument(
+        "--address", metavar="ADDR", help="with --executor ray: a running cluster (default: start one here)"
+    )
+    parser.add_argument(
+        "--config", metavar="FILE.yaml", help="RMPflow configuration file (Isaac Sim / Lula layout)"
+    )
+    if out:
+        parser.add_argument(
+            "--out",
+            metavar="FILE.parquet",
+            help="write one row per run to this Parquet table; rerunning skips the runs already there",
+        )
+
+
+def _store(args: argparse.Namespace):
+    """The opened result store of ``--out`` (or ``None``), or a problem line."""
+    if args.out is None:
+        return None, None
+    from scenarios.results import ResultsError, ResultStore
+
+    try:
+        return ResultStore(args.out).open(), None
+    except ResultsError as error:
+        return None, f"--out: {error}"
+
+
+def _executor(args: argparse.Namespace):
+    from scenarios.executors import ExecutorUnavailable, make_executor
+
+    try:
+        return make_executor(args.executor, workers=args.workers, address=args.address), None
+    except ExecutorUnavailable as error:
+        return None, str(error)
+
+
 def run(args: argparse.Namespace) -> int:
     """Generate, run and report; 0 when the suite ran, 2 on bad input."""
     import robots
+    from scenarios.jobs import make_jobs
     from scenarios.output import jsonable
-    from scenarios.suite import UnknownSuiteError, aggregate, generate, run_suite
+    from scenarios.rmpflow_config import read_config, with_config
+    from scenarios.suite import UnknownSuiteError, aggregate, generate
+    from scenarios.sweep import sweep
+    from scenarios.traps import METHODS, with_method
     from scenarios.validate import resolver_names
 
     problems = []
@@ -58,17 +115,46 @@ def run(args: argparse.Namespace) -> int:
         )
     if args.robot not in robots.names():
         problems.append(f"--robot: unknown robot {args.robot!r}; valid: {', '.join(robots.names())}")
+    config, config_problems = read_config(args.config, robots.load(args.robot) if not problems else None)
+    problems += config_problems
     try:
         scenarios = generate(args.name, args.n, args.seed, args.robot) if not problems else []
     except UnknownSuiteError as error:
         problems.append(str(error))
     if problems:
-        for line in problems:
-            print(line, file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return _bad(problems)
     if args.compare:
-        return _compare(args, scenarios)
-    rows = run_suite(scenarios, resolver=args.resolver, workers=args.workers)
+        jobs = [
+            job
+            for method in METHODS
+            for job in make_jobs(
+                [with_config(with_method(s, method), config) for s in scenarios], args.name, args.seed, method
+            )
+        ]
+    else:
+        jobs = make_jobs([with_config(s, config, args.resolver) for s in scenarios], args.name, args.seed)
+    executor, problem = _executor(args)
+    if problem:
+        return _bad([problem])
+    store, problem = _store(args)
+    if problem:
+        executor.close()
+        return _bad([problem])
+    try:
+        rows, ran = sweep(jobs, executor, store, progress=not args.json)
+    except KeyboardInterrupt:
+        done = len(store.done()) if store is not None else 0
+        print(f"interrupted: {done} run(s) kept in {args.out}; rerun to resume", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    finally:
+        executor.close()
+        if store is not None:
+            store.close()
+    if store is not None and not args.json:
+        before = len(rows) - ran
+        print(f"{args.out}: {len(rows)} run(s) of this sweep ({ran} ran now, {before} already there)")
+    if args.compare:
+        return _compare(args, scenarios, rows)
     numbers = {
         "suite": args.name,
         "seed": args.seed,
@@ -91,20 +177,21 @@ def run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _compare(args: argparse.Namespace, scenarios) -> int:
-    """Every method of :data:`scenarios.traps.METHODS` on the same scenarios.
+def _bad(lines: list[str]) -> int:
+    for line in lines:
+        print(line, file=sys.stderr)
+    return EXIT_BAD_INPUT
 
-    A table (or JSON) of their numbers.
-    """
+
+def _compare(args: argparse.Namespace, scenarios, all_rows: list[dict]) -> int:
+    """Every method of :data:`scenarios.traps.METHODS` on the same scenarios: a table (or JSON) of numbers."""
     from scenarios.output import jsonable
-    from scenarios.suite import aggregate, run_suite
-    from scenarios.traps import METHODS, with_method
+    from scenarios.suite import aggregate
+    from scenarios.traps import METHODS
 
     table = []
     for method in METHODS:
-        rows = run_suite(
-            [with_method(s, method) for s in scenarios], workers=args.workers, progress=not args.json
-        )
+        rows = sorted((r for r in all_rows if r["method"] == method), key=lambda r: r["index"])
         by_kind = {}
         for kind in ("symmetric", "asymmetric"):
             subset = [r for r, s in zip(rows, scenarios, strict=True) if kind in s.tags]

@@ -1,0 +1,169 @@
+"""Where the runs of a sweep execute: a process pool on this machine, or tasks on a Ray cluster.
+
+An executor's :meth:`map` takes a picklable ``function`` and a list of jobs and yields ``(index, result)``
+pairs *as they finish* (any order), so that the caller can record each result at once. Each job runs in a
+fresh state (:func:`scenarios.runner.run_scenario` seeds everything from the scenario), so the same job gives
+the same result on any executor, apart from timings.
+
+- :class:`LocalExecutor` (``--executor local``): a ``multiprocessing`` pool of ``workers`` processes
+  (default: all cores); one worker runs in this process.
+- :class:`RayExecutor` (``--executor ray [--address ADDR]``): one Ray task per job, submitted at once and
+  collected with ``ray.wait`` as they finish. A task whose worker process dies is retried (``max_retries``).
+  Without ``address`` a private single-machine cluster is started on the loopback interface (no dashboard, a
+  small object store) and shut down by :meth:`close`; with one, the cluster there is joined.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections.abc import Callable, Iterator, Sequence
+
+#: Executor names for ``--executor``.
+EXECUTORS = ("local", "ray")
+#: How to get Ray.
+RAY_INSTALL = 'pip install -e ".[ray]"  (or: pip install "ray==2.61.0")'
+
+
+class ExecutorUnavailable(RuntimeError):
+    """An executor that cannot run here (Ray not installed, no cluster at the address)."""
+
+
+def _init_worker(robot: str | None = None) -> None:
+    import warnings
+
+    warnings.filterwarnings("ignore", message="no control spheres")
+    if robot is not None:
+        import robots
+
+        robots.load(robot)  # once per worker
+
+
+def _robot_of(job) -> str | None:
+    scenario = getattr(job, "scenario", None)
+    return getattr(scenario, "robot", None)
+
+
+def _indexed(item):
+    function, index, job = item
+    return index, function(job)
+
+
+class LocalExecutor:
+    """A process pool on this machine (see the module docstring)."""
+
+    name = "local"
+
+    def __init__(self, workers: int | None = None):
+        self.workers = workers
+
+    def map(self, function: Callable, jobs: Sequence) -> Iterator[tuple[int, object]]:
+        """Yield ``(index, function(jobs[index]))`` as each finishes."""
+        if not jobs:
+            return
+        workers = max(1, min(self.workers or os.cpu_count() or 1, len(jobs)))
+        robot = _robot_of(jobs[0])
+        if workers == 1:
+            _init_worker(robot)
+            for index, job in enumerate(jobs):
+                yield index, function(job)
+            return
+        method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+        context = multiprocessing.get_context(method)
+        with context.Pool(workers, initializer=_init_worker, initargs=(robot,)) as pool:
+            items = [(function, i, job) for i, job in enumerate(jobs)]
+            yield from pool.imap_unordered(_indexed, items)
+
+    def close(self) -> None:
+        """Nothing to release (each :meth:`map` has its own pool)."""
+
+
+def _ray():
+    try:
+        import ray
+    except ImportError:
+        raise ExecutorUnavailable(f"--executor ray needs Ray, not installed here: {RAY_INSTALL}") from None
+    return ray
+
+
+def _call(function, job):
+    _init_worker(_robot_of(job))
+    return function(job)
+
+
+class RayExecutor:
+    """Ray tasks (see the module docstring).
+
+    Args:
+        address: a running cluster's address (``ray start --head`` prints it, e.g. ``"127.0.0.1:6379"``, or
+            ``"auto"``); ``None`` starts a private local cluster.
+        workers: CPUs of the private cluster (default: all cores).
+        max_retries: times a task is run again after its worker process died.
+        object_store_mb: object store size of the private cluster [MiB].
+
+    Raises:
+        ExecutorUnavailable: Ray is not installed, or no cluster answers at ``address``.
+
+    """
+
+    name = "ray"
+
+    def __init__(
+        self,
+        address: str | None = None,
+        workers: int | None = None,
+        max_retries: int = 3,
+        object_store_mb: int = 128,
+    ):
+        ray = _ray()
+        self._owner = False
+        if not ray.is_initialized():
+            options = {"include_dashboard": False, "log_to_driver": False, "logging_level": "warning"}
+            try:
+                if address is None:
+                    ray.init(
+                        num_cpus=workers or os.cpu_count() or 1,
+                        object_store_memory=object_store_mb * 1024 * 1024,
+                        _node_ip_address="127.0.0.1",
+                        **options,
+                    )
+                else:
+                    ray.init(address=address, **options)
+            except (ConnectionError, RuntimeError, ValueError) as error:
+                raise ExecutorUnavailable(f"--executor ray: cannot reach a Ray cluster ({error})") from None
+            self._owner = True
+        self._task = ray.remote(max_retries=max_retries)(_call)
+
+    def map(self, function: Callable, jobs: Sequence) -> Iterator[tuple[int, object]]:
+        """Yield ``(index, function(jobs[index]))`` as each task finishes."""
+        ray = _ray()
+        shared = ray.put(function)
+        pending = {self._task.remote(shared, job): i for i, job in enumerate(jobs)}
+        try:
+            while pending:
+                ready, _ = ray.wait(list(pending), num_returns=1)
+                for ref in ready:
+                    yield pending.pop(ref), ray.get(ref)
+        finally:
+            for ref in pending:
+                ray.cancel(ref, force=True)
+
+    def close(self) -> None:
+        """Shut the private cluster down (a joined cluster is left running)."""
+        if self._owner:
+            _ray().shutdown()
+            self._owner = False
+
+
+def make_executor(name: str, *, workers: int | None = None, address: str | None = None):
+    """The executor called ``name`` (:data:`EXECUTORS`).
+
+    Raises:
+        ExecutorUnavailable: ``name`` is unknown, or its executor cannot run here.
+
+    """
+    if name == "local":
+        return LocalExecutor(workers)
+    if name == "ray":
+        return RayExecutor(address=address, workers=workers)
+    raise ExecutorUnavailable(f"unknown executor {name!r}; valid: {', '.join(EXECUTORS)}")

@@ -1,0 +1,47 @@
+"""Running a list of jobs on an executor, recording each row as it arrives, skipping what is already done."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+
+from scenarios.jobs import Job, run_job, unique
+
+
+def sweep(
+    jobs: Sequence[Job], executor, store=None, *, progress: bool = True, function=run_job
+) -> tuple[list[dict], int]:
+    """Run the ``jobs`` that ``store`` does not have yet on ``executor``; return ``(rows, ran)``.
+
+    Each row goes to ``store`` (a :class:`scenarios.results.ResultStore`, opened) the moment it arrives, and
+    the progress bar (stderr) counts it then. ``rows`` are those of ``jobs``, in their order, read back from
+    the store (or as they came, without one); ``ran`` is how many ran now. On Ctrl-C the rows that arrived
+    are kept and ``KeyboardInterrupt`` propagates.
+    """
+    from tqdm import tqdm
+
+    jobs = unique(jobs)
+    done = store.done() if store is not None else set()
+    todo = [job for job in jobs if job.run_id not in done]
+    bar = tqdm(
+        total=len(jobs),
+        initial=len(jobs) - len(todo),
+        file=sys.stderr,
+        disable=not progress,
+        desc="scenarios",
+        unit="run",
+    )
+    arrived: dict[str, dict] = {}
+    try:
+        for _, row in executor.map(function, todo):
+            if store is not None:
+                store.append([row])
+            arrived[row["run_id"]] = row
+            bar.update()
+    finally:
+        bar.close()
+        if store is not None:
+            store.consolidate()
+    if store is not None:
+        return store.rows([job.run_id for job in jobs]), len(arrived)
+    return [arrived[job.run_id] for job in jobs if job.run_id in arrived], len(arrived)
