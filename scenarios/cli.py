@@ -12,7 +12,7 @@ import importlib
 import sys
 
 #: Top-level subcommands: ``rmp NAME ...``, one module each.
-COMMANDS = ("list", "run", "check", "figure")
+COMMANDS = ("list", "run", "check", "figure", "config", "tune")
 #: Benchmark subcommands: ``rmp bench NAME ...``, one module each.
 BENCH_COMMANDS = ("bench_step", "bench_suite")
 

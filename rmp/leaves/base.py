@@ -1,7 +1,8 @@
 """The leaf contract: a task map plus a policy ``(x, x_dot) -> (a, M)``; the base class does the rest.
 
 A leaf owns all its tasks (points, pairs, joints) as stacked arrays. Subclasses set ``name`` (the production
-RMPflow family name, e.g. ``"target_rmp"``), ``defaults`` (every parameter with its default value) and
+RMPflow family name, e.g. ``"target_rmp"``), ``defaults`` (every parameter with its default value), optionally
+``search_space`` (the parameters a tuner may vary, each with a ``(low, high)`` range around its default), and
 implement :meth:`Leaf.policy`. A *vectorized* leaf receives ``x, x_dot`` of shape ``(P, m)`` and returns ``a``
 (P, m) and ``M`` (P, m, m); a non-vectorized leaf (the default for user leaves) receives one task at a time,
 shapes ``(m,)``, and returns ``a`` (m,) and ``M`` (m, m).
@@ -54,6 +55,8 @@ class Leaf:
 
     name: ClassVar[str] = "leaf"
     defaults: ClassVar[dict[str, float]] = {}
+    #: parameters a tuner may vary, each with its ``(low, high)`` range, searched on a log scale
+    search_space: ClassVar[dict[str, tuple[float, float]]] = {}
     vectorized: ClassVar[bool] = False
     #: a stochastic leaf whose Gaussian covariance was validated once (skips the per-step PSD test)
     trusted_covariance: ClassVar[bool] = False

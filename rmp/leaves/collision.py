@@ -94,6 +94,11 @@ class CollisionAvoidance(DistancePolicy):
     """
 
     name = "collision_rmp"
+    search_space = {
+        "repulsion_gain": (200.0, 3200.0),
+        "damping_gain": (12.0, 200.0),
+        "metric_scalar": (2500.0, 40000.0),
+    }
 
     def __init__(self, obstacles: Sequence[Primitive] = (), spheres=None, weight: float = 1.0, **params):
         self._spheres = spheres

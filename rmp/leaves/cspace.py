@@ -26,6 +26,7 @@ class CSpaceTarget(Leaf):
     """
 
     name = "cspace_target_rmp"
+    search_space = {"position_gain": (5.0, 120.0), "damping_gain": (3.0, 60.0)}
     vectorized = True
     defaults = {
         "position_gain": 30.0,

@@ -17,6 +17,7 @@ class Damping(Leaf):
     """
 
     name = "damping_rmp"
+    search_space = {"accel_d_gain": (5.0, 80.0)}
     vectorized = True
     defaults = {"accel_d_gain": 20.0, "metric_scalar": 1.0}
 

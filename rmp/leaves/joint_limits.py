@@ -29,6 +29,7 @@ class JointLimits(Leaf):
     """
 
     name = "joint_limit_rmp"
+    search_space = {"accel_damper_gain": (50.0, 800.0)}
     vectorized = True
     defaults = {
         "metric_scalar": 1000.0,

@@ -26,6 +26,7 @@ class OrientationTarget(Leaf):
     """
 
     name = "axis_target_rmp"
+    search_space = {"accel_p_gain": (50.0, 800.0), "accel_d_gain": (8.0, 120.0)}
     vectorized = True
     defaults = {"accel_p_gain": 200.0, "accel_d_gain": 30.0, "metric_scalar": 30.0}
 

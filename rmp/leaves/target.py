@@ -30,6 +30,11 @@ class Target(Leaf):
     """
 
     name = "target_rmp"
+    search_space = {
+        "accel_p_gain": (20.0, 320.0),
+        "accel_d_gain": (10.0, 180.0),
+        "accel_norm_eps": (0.01, 0.16),
+    }
     vectorized = True
     defaults = {
         "accel_p_gain": 80.0,

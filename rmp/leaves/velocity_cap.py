@@ -24,6 +24,7 @@ class JointVelocityCap(Leaf):
     """
 
     name = "joint_velocity_cap_rmp"
+    search_space = {"damping_gain": (25.0, 400.0)}
     vectorized = True
     defaults = {
         "max_velocity_ratio": 0.9,

@@ -37,6 +37,9 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--duration", type=float, metavar="S", help="simulated duration [s] replacing the scenario's"
     )
+    parser.add_argument(
+        "--config", metavar="FILE.yaml", help="RMPflow configuration file (Isaac Sim / Lula layout)"
+    )
     parser.add_argument("--json", action="store_true", help="print only the metrics as one JSON object")
     parser.add_argument("--out", metavar="DIR", help="write series.npz and summary.json (and plots) to DIR")
     parser.add_argument(
@@ -108,7 +111,9 @@ def _observers(args: argparse.Namespace) -> list:
 
 def run(args: argparse.Namespace) -> int:
     """Validate, simulate, report; return the exit status (see module docstring)."""
+    import robots
     from scenarios.build import build_flow
+    from scenarios.rmpflow_config import read_config, with_config
     from scenarios.schema import load_scenario
     from scenarios.validate import check_scenario
 
@@ -116,6 +121,10 @@ def run(args: argparse.Namespace) -> int:
     try:
         scenario = load_scenario(args.scenario, check_robot=False)
         check_scenario(scenario, _label(args.scenario), resolver=args.resolver)
+        config, config_problems = read_config(args.config, robots.load(scenario.robot))
+        if config_problems:
+            return _bad([*config_problems, *problems])
+        scenario = with_config(scenario, config, args.resolver)
         setup = build_flow(scenario, resolver=args.resolver, seed=args.seed)
     except ScenarioError as error:
         return _bad([*error.lines(), *problems])
