@@ -1,0 +1,94 @@
+"""The Ray executor on a real local cluster: the same rows as the process pool, retries, and no Ray."""
+
+import functools
+import os
+import sys
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+
+from scenarios.cli import main
+from scenarios.executors import LocalExecutor, RayExecutor
+from scenarios.jobs import make_jobs, run_job
+from scenarios.results import TIMING_COLUMNS, ResultStore
+from scenarios.suite import generate
+from scenarios.sweep import sweep
+
+ray = pytest.importorskip("ray")
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """A two-CPU Ray cluster on the loopback interface, without dashboard, with a small object store."""
+    ray.init(
+        num_cpus=2,
+        include_dashboard=False,
+        object_store_memory=80 * 1024 * 1024,
+        _node_ip_address="127.0.0.1",
+        log_to_driver=False,
+        logging_level="warning",
+    )
+    ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    yield
+    ray.shutdown()
+
+
+def _table(path: Path) -> list[dict]:
+    rows = pq.read_table(path).to_pylist()
+    return [{k: v for k, v in row.items() if k not in TIMING_COLUMNS} for row in rows]
+
+
+def _sweep(jobs, executor, path: Path, function=run_job) -> list[dict]:
+    store = ResultStore(path).open()
+    try:
+        sweep(jobs, executor, store, progress=False, function=function)
+    finally:
+        store.close()
+    return _table(path)
+
+
+def test_ray_and_local_give_identical_rows(cluster, tmp_path):
+    jobs = make_jobs(generate("reach-avoid", 2, 5, "panda") + generate("reach-avoid", 1, 5, "ur5"), "mix", 5)
+    local = _sweep(jobs, LocalExecutor(2), tmp_path / "local.parquet")
+    remote = _sweep(jobs, RayExecutor(), tmp_path / "ray.parquet")
+    assert len(local) == 3 and {r["robot"] for r in local} == {"panda", "ur5"}
+    assert remote == local
+
+
+def _die_once(marks: str, job):
+    """Kill the worker process the first time a job runs, then run it."""
+    mark = Path(marks) / job.run_id
+    if not mark.exists():
+        mark.touch()
+        os._exit(1)
+    return run_job(job)
+
+
+def test_a_task_whose_worker_dies_is_retried(cluster, tmp_path):
+    jobs = make_jobs(generate("reach-avoid", 1, 0, "panda"), "reach-avoid", 0)
+    marks = tmp_path / "marks"
+    marks.mkdir()
+    retried = _sweep(jobs, RayExecutor(), tmp_path / "ray.parquet", functools.partial(_die_once, str(marks)))
+    assert sorted(p.name for p in marks.iterdir()) == sorted(j.run_id for j in jobs)  # it died once
+    assert retried == _sweep(jobs, LocalExecutor(1), tmp_path / "local.parquet")
+
+
+def test_bench_suite_and_tune_run_on_ray(cluster, tmp_path, capsys):
+    out = tmp_path / "r.parquet"
+    argv = ["bench", "suite", "reach-avoid", "--n", "2", "--executor", "ray", "--out", str(out)]
+    assert main(argv) == 0
+    assert "2 ran now" in capsys.readouterr().out
+    assert pq.read_table(out).num_rows == 2
+    best = tmp_path / "best.yaml"
+    argv = ["tune", "reach-avoid", "--trials", "1", "--n", "2", "--executor", "ray", "--out", str(best)]
+    assert main(argv) == 0
+    assert best.exists()
+
+
+def test_without_ray_the_executor_exits_2_and_says_how_to_install(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)  # as if not installed
+    out = tmp_path / "r.parquet"
+    assert main(["bench", "suite", "reach-avoid", "--n", "1", "--executor", "ray", "--out", str(out)]) == 2
+    assert 'pip install -e ".[ray]"' in capsys.readouterr().err
+    assert not out.exists() and not (tmp_path / "r.parquet.parts").exists()
