@@ -44,6 +44,14 @@ def _robot_of(job) -> str | None:
     return getattr(scenario, "robot", None)
 
 
+def _init_pool_worker(robot: str | None = None) -> None:
+    """A pool worker ignores Ctrl-C: the parent stops the pool, and no run is cut short into a row."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _init_worker(robot)
+
+
 def _indexed(item):
     function, index, job = item
     return index, function(job)
@@ -70,7 +78,7 @@ class LocalExecutor:
             return
         method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
         context = multiprocessing.get_context(method)
-        with context.Pool(workers, initializer=_init_worker, initargs=(robot,)) as pool:
+        with context.Pool(workers, initializer=_init_pool_worker, initargs=(robot,)) as pool:
             items = [(function, i, job) for i, job in enumerate(jobs)]
             yield from pool.imap_unordered(_indexed, items)
 

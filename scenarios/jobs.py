@@ -71,6 +71,8 @@ def run_job(job: Job) -> dict:
     start = time.perf_counter()
     result = run_scenario(job.scenario)
     wall_s = time.perf_counter() - start
+    if result.interrupted:  # Ctrl-C stopped it halfway: not a finished run, never a row
+        raise KeyboardInterrupt
     return {
         "run_id": job.run_id,
         "scenario": job.scenario.name,

@@ -14,9 +14,6 @@ configuration.
 from __future__ import annotations
 
 import functools
-import multiprocessing
-import os
-import sys
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -174,21 +171,6 @@ def reach_avoid(n: int, seed: int = 0, robot: str = "panda") -> list[Scenario]:
 # Running a suite
 
 
-def _init_worker(robot: str) -> None:
-    import warnings
-
-    warnings.filterwarnings("ignore", message="no control spheres")
-    robots.load(robot)  # once per worker
-
-
-def _run_one(job: tuple[Scenario, str | None]) -> dict:
-    from scenarios.runner import run_scenario
-
-    scenario, resolver = job
-    result = run_scenario(scenario, resolver=resolver)
-    return {"name": scenario.name, "error": result.error, **result.metrics}
-
-
 def run_suite(
     scenarios: Sequence[Scenario],
     *,
@@ -198,35 +180,19 @@ def run_suite(
 ) -> list[dict]:
     """Run every scenario in parallel over ``workers`` processes (default: all cores); return their metrics.
 
-    Results come back in the order of ``scenarios``. A tqdm progress bar goes to stderr when ``progress``.
+    Results come back in the order of ``scenarios``, each ``{"name", "error", **metrics}``. A tqdm progress
+    bar goes to stderr when ``progress``. (``rmp bench suite`` runs the same way through
+    :func:`scenarios.sweep.sweep`, which also records rows and runs on other executors.)
     """
-    from tqdm import tqdm
+    from scenarios.executors import LocalExecutor
+    from scenarios.jobs import make_jobs
+    from scenarios.metrics import METRIC_KEYS
+    from scenarios.rmpflow_config import with_config
+    from scenarios.sweep import sweep
 
-    jobs = [(scenario, resolver) for scenario in scenarios]
-    workers = max(1, min(workers or os.cpu_count() or 1, len(jobs) or 1))
-    bar = tqdm(total=len(jobs), file=sys.stderr, disable=not progress, desc="scenarios", unit="run")
-    results: list[dict | None] = [None] * len(jobs)
-    try:
-        if workers == 1:
-            _init_worker(scenarios[0].robot if scenarios else "panda")
-            for index, job in enumerate(jobs):
-                results[index] = _run_one(job)
-                bar.update()
-        else:
-            method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
-            context = multiprocessing.get_context(method)
-            with context.Pool(workers, initializer=_init_worker, initargs=(scenarios[0].robot,)) as pool:
-                for index, row in pool.imap_unordered(_indexed, list(enumerate(jobs))):
-                    results[index] = row
-                    bar.update()
-    finally:
-        bar.close()
-    return [row for row in results if row is not None]
-
-
-def _indexed(item):
-    index, job = item
-    return index, _run_one(job)
+    jobs = make_jobs([with_config(s, None, resolver) for s in scenarios], "", 0)
+    rows, _ = sweep(jobs, LocalExecutor(workers), None, progress=progress)
+    return [{"name": r["scenario"], "error": r["error"], **{k: r[k] for k in METRIC_KEYS}} for r in rows]
 
 
 def aggregate(rows: Sequence[dict]) -> dict:

@@ -16,10 +16,11 @@ def sweep(
     Each row goes to ``store`` (a :class:`scenarios.results.ResultStore`, opened) the moment it arrives, and
     the progress bar (stderr) counts it then. ``rows`` are those of ``jobs``, in their order, read back from
     the store (or as they came, without one); ``ran`` is how many ran now. On Ctrl-C the rows that arrived
-    are kept and ``KeyboardInterrupt`` propagates.
+    are kept and ``KeyboardInterrupt`` propagates. A job given twice (same ``run_id``) runs once.
     """
     from tqdm import tqdm
 
+    wanted = [job.run_id for job in jobs]  # a job given twice runs once; both get its row
     jobs = unique(jobs)
     done = store.done() if store is not None else set()
     todo = [job for job in jobs if job.run_id not in done]
@@ -43,5 +44,5 @@ def sweep(
         if store is not None:
             store.consolidate()
     if store is not None:
-        return store.rows([job.run_id for job in jobs]), len(arrived)
-    return [arrived[job.run_id] for job in jobs if job.run_id in arrived], len(arrived)
+        return store.rows(wanted), len(arrived)
+    return [arrived[i] for i in wanted if i in arrived], len(arrived)

@@ -61,3 +61,16 @@ def test_python_examples_run():
     exec(compile(block, "README.md", "exec"), namespace)
     flow, robot = namespace["flow"], namespace["robot"]
     assert flow.step(robot.home, 0 * robot.home).shape == (robot.nv,)
+
+
+def test_reading_a_results_table_as_the_readme_shows(tmp_path, monkeypatch, capsys):
+    from scenarios.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    assert (
+        main(["bench", "suite", "reach-avoid", "--n", "1", "--workers", "1", "--out", "results.parquet"]) == 0
+    )
+    block = re.search(r"### Results as a table.*?```python\n(.*?)```", README, re.S).group(1)
+    capsys.readouterr()
+    exec(compile(block, "README.md", "exec"), {})
+    assert "panda" in capsys.readouterr().out

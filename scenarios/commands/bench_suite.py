@@ -143,8 +143,13 @@ def run(args: argparse.Namespace) -> int:
     try:
         rows, ran = sweep(jobs, executor, store, progress=not args.json)
     except KeyboardInterrupt:
-        done = len(store.done()) if store is not None else 0
-        print(f"interrupted: {done} run(s) kept in {args.out}; rerun to resume", file=sys.stderr)
+        if store is not None:
+            print(
+                f"interrupted: {len(store.done())} run(s) kept in {args.out}; rerun to resume",
+                file=sys.stderr,
+            )
+        else:
+            print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     finally:
         executor.close()

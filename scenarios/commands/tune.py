@@ -137,7 +137,8 @@ def _tune(args, setup, executor, storage: str, suite) -> int:
     best_config = trial_config(best, setup, "best")
     base_config = trial_config(base, setup, "base") if base is not None else best_config
     best_holdout = evaluate(best_config, held_out, executor)
-    base_holdout = evaluate(base_config, held_out, executor) if base is not best else best_holdout
+    same = base is None or base.number == best.number
+    base_holdout = best_holdout if same else evaluate(base_config, held_out, executor)
     best_tuning = {**best.user_attrs, "loss": best.value}
     header = "\n".join(
         [
@@ -149,7 +150,7 @@ def _tune(args, setup, executor, storage: str, suite) -> int:
         ]
     )
     dump(best_config, args.out, header)
-    rows = [("start" if base is not None else "best", base, base_holdout)] if base is not None else []
+    rows = [] if base is None else [(f"start (trial {base.number})", base, base_holdout)]
     rows.append((f"best (trial {best.number})", best, best_holdout))
     print(f"wrote {args.out}")
     for label, trial, holdout in rows:
