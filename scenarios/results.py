@@ -1,6 +1,6 @@
 """Results as a table: one Parquet row per run, written so that a killed sweep loses no finished run.
 
-The table ``results.parquet`` is one ordinary Parquet file that pandas, polars and duckdb read as it is. Next
+The table ``results.parquet`` is one ordinary Parquet file (pandas and duckdb read it as it is). Next
 to it, the folder ``results.parquet.parts/`` is the sweep's journal while it runs:
 
 1. each finished run is written at once as a small Parquet *fragment* in the journal: written to a temporary
