@@ -84,11 +84,3 @@ def test_bench_suite_and_tune_run_on_ray(cluster, tmp_path, capsys):
     argv = ["tune", "reach-avoid", "--trials", "1", "--n", "2", "--executor", "ray", "--out", str(best)]
     assert main(argv) == 0
     assert best.exists()
-
-
-def test_without_ray_the_executor_exits_2_and_says_how_to_install(tmp_path, capsys, monkeypatch):
-    monkeypatch.setitem(sys.modules, "ray", None)  # as if not installed
-    out = tmp_path / "r.parquet"
-    assert main(["bench", "suite", "reach-avoid", "--n", "1", "--executor", "ray", "--out", str(out)]) == 2
-    assert 'pip install -e ".[ray]"' in capsys.readouterr().err
-    assert not out.exists() and not (tmp_path / "r.parquet.parts").exists()

@@ -157,3 +157,11 @@ def test_resume_after_kill_9_runs_each_scenario_exactly_once(tmp_path, capsys):
         if row["run_id"] in before:  # kept from before the kill, not run again
             assert row["wall_s"] == before[row["run_id"]]["wall_s"]
     assert not parts.exists()
+
+
+def test_without_ray_the_executor_exits_2_and_says_how_to_install(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)  # as if not installed
+    out = tmp_path / "r.parquet"
+    assert main(["bench", "suite", "reach-avoid", "--n", "1", "--executor", "ray", "--out", str(out)]) == 2
+    assert 'pip install -e ".[ray]"' in capsys.readouterr().err
+    assert not out.exists() and not (tmp_path / "r.parquet.parts").exists()

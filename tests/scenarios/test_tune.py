@@ -100,3 +100,20 @@ def test_bad_tune_input_exits_2_and_writes_nothing(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "--trials: must be >= 1" in err and "valid suites" in err and "expected a .yaml" in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_trial_left_running_by_a_kill_is_failed_and_the_defaults_enqueued_again(tmp_path):
+    from optuna.trial import TrialState
+
+    from scenarios.tune.study import TuneSetup, open_study
+
+    setup = TuneSetup("reach-avoid", 1, 0, "panda", "deterministic", generate("reach-avoid", 1, 0, "panda"))
+    storage = f"sqlite:///{tmp_path / 's.db'}"
+    killed = open_study(setup, storage).ask()  # the enqueued defaults start, and the process dies
+    assert killed.user_attrs.get("base")
+    study = open_study(setup, storage)
+    states = [t.state for t in sorted(study.trials, key=lambda t: t.number)]
+    assert states == [TrialState.FAIL, TrialState.WAITING]
+    assert study.trials[1].user_attrs.get("base")
+    open_study(setup, storage)  # reopening again enqueues nothing more
+    assert len(optuna.load_study(study_name=setup.study_name, storage=storage).trials) == 2
