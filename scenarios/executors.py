@@ -45,10 +45,18 @@ def _robot_of(job) -> str | None:
 
 
 def _init_pool_worker(robot: str | None = None) -> None:
-    """A pool worker ignores Ctrl-C: the parent stops the pool, and no run is cut short into a row."""
+    """Set up a pool worker: one BLAS thread, Ctrl-C ignored.
+
+    Each worker is one of ``workers`` processes sharing the cores, and its matrices are small: BLAS threads
+    would only oversubscribe the cores (Ray's workers run with one thread for the same reason). Ctrl-C is
+    the parent's to handle: it stops the pool, so that no run is cut short into a row.
+    """
     import signal
 
+    from threadpoolctl import threadpool_limits
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threadpool_limits(1)
     _init_worker(robot)
 
 

@@ -97,6 +97,8 @@ class ResultStore:
 
         try:
             table = pq.read_table(path)
+        except pa.ArrowCancelled:  # Arrow's own name for a Ctrl-C during the read
+            raise KeyboardInterrupt from None
         except (OSError, pa.ArrowException) as error:
             raise ResultsError(f"{path}: not a readable Parquet file ({error})") from None
         if table.schema.names != schema().names:

@@ -13,11 +13,11 @@ A scenario is a TOML file::
     seed = 0
     expect = "success"               # or "stall" (a trap the deterministic resolver cannot solve)
     tags = ["reach"]
+    joint_limit_buffers = [0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01]   # optional: limits padded [rad]
 
     [resolver_params]                # keyword arguments of the resolver
     [leaves.target_rmp]              # per-leaf parameter overrides, production RMPflow names
     accel_p_gain = 30.0
-    # joint_limit_buffers = [0.01, ...] # optional: pad each joint's limits on both sides [rad]
 
     [tolerance]
     position_m = 0.01

@@ -33,13 +33,15 @@ def sweep(
         unit="run",
     )
     arrived: dict[str, dict] = {}
+    results = executor.map(function, todo)
     try:
-        for _, row in executor.map(function, todo):
+        for _, row in results:
             if store is not None:
                 store.append([row])
             arrived[row["run_id"]] = row
             bar.update()
     finally:
+        results.close()  # stops the pool or cancels the tasks now, not whenever the generator is collected
         bar.close()
         if store is not None:
             store.consolidate()

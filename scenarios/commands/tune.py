@@ -119,6 +119,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _tune(args, setup, executor, storage: str, suite) -> int:
+    import dataclasses
+
+    import robots
     from rmp.config import dump
     from scenarios.tune.score import describe, evaluate
     from scenarios.tune.study import base_trial, best_trial, completed, open_study, optimize, trial_config
@@ -149,6 +152,9 @@ def _tune(args, setup, executor, storage: str, suite) -> int:
             f"held-out seed {holdout_seed}: {describe(best_holdout)}",
         ]
     )
+    if best_config.joint_limit_buffers is None:  # a complete file, like rmp config dump's
+        nq = robots.load(setup.robot).nq
+        best_config = dataclasses.replace(best_config, joint_limit_buffers=(0.0,) * nq)
     dump(best_config, args.out, header)
     rows = [] if base is None else [(f"start (trial {base.number})", base, base_holdout)]
     rows.append((f"best (trial {best.number})", best, best_holdout))

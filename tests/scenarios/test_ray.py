@@ -8,6 +8,7 @@ from pathlib import Path
 import pyarrow.parquet as pq
 import pytest
 
+from rmp import config
 from scenarios.cli import main
 from scenarios.executors import LocalExecutor, RayExecutor
 from scenarios.jobs import make_jobs, run_job
@@ -81,6 +82,7 @@ def test_bench_suite_and_tune_run_on_ray(cluster, tmp_path, capsys):
     assert "2 ran now" in capsys.readouterr().out
     assert pq.read_table(out).num_rows == 2
     best = tmp_path / "best.yaml"
-    argv = ["tune", "reach-avoid", "--trials", "1", "--n", "2", "--executor", "ray", "--out", str(best)]
+    argv = ["tune", "reach-avoid", "--trials", "1", "--n", "2", "--robot", "ur5", "--executor", "ray"]
+    argv += ["--out", str(best)]
     assert main(argv) == 0
-    assert best.exists()
+    assert len(config.load(best).joint_limit_buffers) == 6  # the ur5's joints

@@ -15,7 +15,7 @@ from scenarios.cli import main
 from scenarios.executors import LocalExecutor
 from scenarios.jobs import Job, make_jobs
 from scenarios.metrics import METRIC_KEYS
-from scenarios.results import ResultStore, schema
+from scenarios.results import TIMING_COLUMNS, ResultStore, schema
 from scenarios.suite import generate
 from scenarios.sweep import sweep
 
@@ -58,6 +58,17 @@ def test_rerun_prints_what_was_already_there(tmp_path, capsys):
     assert main(argv) == 0
     assert "(0 ran now, 2 already there)" in capsys.readouterr().out
     assert pq.read_table(out).equals(before)
+    defaults = tmp_path / "defaults.yaml"
+    assert main(["config", "dump", "--out", str(defaults)]) == 0
+    assert main([*argv, "--config", str(defaults)]) == 0  # other scenario texts: other runs, same numbers
+    assert "(2 ran now, 0 already there)" in capsys.readouterr().out
+    rows = pq.read_table(out).to_pylist()
+    configured = [r for r in rows if "[leaves.target_rmp]" in r["toml"]]
+    assert len(rows) == 4 and len(configured) == 2
+    plain = {r["index"]: r for r in rows if r not in configured}
+    for row in configured:
+        same = {k for k in METRIC_KEYS if k not in TIMING_COLUMNS}
+        assert {k: row[k] for k in same} == {k: plain[row["index"]][k] for k in same}
 
 
 def test_a_row_holds_the_scenario_that_ran(tmp_path):
@@ -118,7 +129,8 @@ def test_a_second_sweep_on_the_same_table_is_refused(tmp_path):
 
 
 @pytest.mark.slow
-def test_resume_after_kill_9_runs_each_scenario_exactly_once(tmp_path, capsys):
+@pytest.mark.parametrize("how", ["kill -9", "ctrl-c"])
+def test_resume_after_kill_9_or_ctrl_c_runs_each_scenario_exactly_once(how, tmp_path, capsys):
     n, out = 14, tmp_path / "results.parquet"
     argv = ["bench", "suite", "reach-avoid", "--n", str(n), "--workers", "2", "--out", str(out)]
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
@@ -137,8 +149,13 @@ def test_resume_after_kill_9_runs_each_scenario_exactly_once(tmp_path, capsys):
                 break
             time.sleep(0.02)
         assert process.poll() is None, "the sweep ended before it could be killed"
-        os.kill(process.pid, signal.SIGKILL)
-        process.wait()
+        if how == "kill -9":
+            os.kill(process.pid, signal.SIGKILL)
+            assert process.wait() == -signal.SIGKILL
+        else:  # Ctrl-C: SIGINT to the whole foreground group, pool workers included
+            os.killpg(process.pid, signal.SIGINT)
+            assert process.wait(timeout=60) == 130
+            assert not parts.exists()  # it consolidated on the way out
     finally:
         try:
             os.killpg(process.pid, signal.SIGKILL)  # its pool workers too
