@@ -27,7 +27,14 @@ def register(subparsers) -> None:
     parser = subparsers.add_parser(
         "tune",
         help="tune the leaf gains on a seeded suite (Optuna; resumable)",
-        description=__doc__.split("\n\n")[1].replace("\n", " "),
+        description=(
+            "Tune the leaf gains with Optuna. Each trial runs the suite's N scenarios (seed S) with one "
+            "set of gains on the executor; a trial with any collision or joint-limit violation is "
+            "infeasible, the rest are ranked by success rate, then median time to target, then clearance. "
+            "The study is stored (--storage, default an SQLite file beside --out), so the same command "
+            "resumes it. The best configuration is written to --out in the RMPflow layout and re-run on "
+            "the held-out seed."
+        ),
     )
     parser.add_argument("suite", metavar="SUITE", help=f"suite generator ({', '.join(sorted(GENERATORS))})")
     parser.add_argument("--trials", type=int, required=True, metavar="N", help="completed trials wanted")
