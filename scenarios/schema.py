@@ -13,6 +13,7 @@ A scenario is a TOML file::
     seed = 0
     expect = "success"               # or "stall" (a trap the deterministic resolver cannot solve)
     tags = ["reach"]
+    joint_limit_buffers = [0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01]   # optional: limits padded [rad]
 
     [resolver_params]                # keyword arguments of the resolver
     [leaves.target_rmp]              # per-leaf parameter overrides, production RMPflow names
@@ -252,6 +253,7 @@ class Scenario(_Model):
     resolver: str = "deterministic"
     resolver_params: dict[str, float | int | bool | str] = Field(default_factory=dict)
     leaves: dict[str, dict[str, float]] = Field(default_factory=dict)
+    joint_limit_buffers: list[NonNegative] | None = None
     tolerance: Tolerance = Field(default_factory=Tolerance)
     seed: Annotated[int, Field(ge=0)] = 0
     expect: Literal["success", "stall"] = "success"

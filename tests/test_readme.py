@@ -82,3 +82,16 @@ def test_tree_example_keeps_the_tool_above_the_tilted_table(capsys):
     tool = flow.leaves[0].last.task.x[0]
     assert lowest > 0.01  # above the table all along, though the target lies under it
     assert height.last.x[0, 0] == pytest.approx(namespace["normal"] @ (tool - namespace["corner"]), abs=1e-12)
+
+
+def test_reading_a_results_table_as_the_readme_shows(tmp_path, monkeypatch, capsys):
+    from scenarios.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    assert (
+        main(["bench", "suite", "reach-avoid", "--n", "1", "--workers", "1", "--out", "results.parquet"]) == 0
+    )
+    block = re.search(r"### Results as a table.*?```python\n(.*?)```", README, re.S).group(1)
+    capsys.readouterr()
+    exec(compile(block, "README.md", "exec"), {})
+    assert "panda" in capsys.readouterr().out
