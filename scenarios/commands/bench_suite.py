@@ -12,13 +12,13 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 2, 130
 
 
 def register(subparsers) -> None:
     """Add ``suite`` to the ``bench`` subparsers."""
+    from scenarios.commands.robot_arg import add_robot_options
     from scenarios.suite import GENERATORS
 
     parser = subparsers.add_parser(
@@ -34,13 +34,7 @@ def register(subparsers) -> None:
     parser.add_argument("--resolver", metavar="NAME", help="resolver (default deterministic)")
     parser.add_argument("--n", type=int, default=20, metavar="N", help="number of scenarios (default 20)")
     parser.add_argument("--seed", type=int, default=0, metavar="S", help="generator seed (default 0)")
-    parser.add_argument("--robot", default="panda", help="robot name or URDF file (default panda)")
-    parser.add_argument("--ee-frame", metavar="FRAME", help="tool frame of a --robot URDF")
-    parser.add_argument("--srdf", metavar="FILE", help="SRDF of a --robot URDF")
-    parser.add_argument("--lula", metavar="FILE", help="Lula robot description of a --robot URDF")
-    parser.add_argument(
-        "--package-dir", action="append", default=[], metavar="DIR", help="package folder of a --robot URDF"
-    )
+    add_robot_options(parser)
     parser.add_argument("--workers", type=int, metavar="W", help="worker processes (default: all cores)")
     parser.add_argument("--json", action="store_true", help="print only the numbers as JSON")
     add_sweep_options(parser)
@@ -51,41 +45,6 @@ def register(subparsers) -> None:
         "one row per method (ignores --resolver); meant for the traps suite",
     )
     parser.set_defaults(func=run)
-
-
-def suite_robot(args: argparse.Namespace):
-    """The robot of ``--robot`` and its options (a name, or a URDF table); ``(robot, problem or None)``."""
-    import warnings
-
-    import robots
-    from scenarios.robot_source import load_robot
-    from scenarios.schema import RobotFile
-
-    given = {"ee_frame": args.ee_frame, "srdf": args.srdf, "lula": args.lula}
-    given = {
-        key: str(Path(value).resolve()) if key != "ee_frame" else value
-        for key, value in given.items()
-        if value
-    }
-    if not robots.is_path(args.robot) and not given and not args.package_dir:
-        if args.robot not in robots.names():
-            return (
-                None,
-                f"--robot: unknown robot {args.robot!r}; valid: {', '.join(robots.names())} or a URDF file",
-            )
-        return args.robot, None
-    robot = RobotFile(
-        urdf=str(Path(args.robot).resolve()),
-        package_dirs=tuple(str(Path(d).resolve()) for d in args.package_dir),
-        **given,
-    )
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)
-            load_robot(robot)
-    except robots.RobotError as error:
-        return None, f"--robot: {error}"
-    return robot, None
 
 
 def add_sweep_options(parser, *, out: bool = True) -> None:
@@ -135,6 +94,7 @@ def _executor(args: argparse.Namespace):
 
 def run(args: argparse.Namespace) -> int:
     """Generate, run and report; 0 when the suite ran, 2 on bad input."""
+    from scenarios.commands.robot_arg import suite_robot
     from scenarios.jobs import make_jobs
     from scenarios.output import jsonable
     from scenarios.rmpflow_config import read_config, with_config

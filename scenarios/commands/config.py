@@ -15,6 +15,8 @@ EXIT_OK, EXIT_BAD_INPUT = 0, 2
 
 def register(subparsers) -> None:
     """Add ``config`` (with its ``dump`` action) to ``subparsers``."""
+    from scenarios.commands.robot_arg import add_robot_options
+
     parser = subparsers.add_parser(
         "config",
         help="RMPflow configuration files (Isaac Sim / Lula layout)",
@@ -22,7 +24,7 @@ def register(subparsers) -> None:
     )
     actions = parser.add_subparsers(dest="config_command", metavar="ACTION")
     dump = actions.add_parser("dump", help="write the defaults in the Lula RMPflow YAML layout")
-    dump.add_argument("--robot", default="panda", help="robot whose joints the buffers list (default panda)")
+    add_robot_options(dump, help_robot="robot whose joints the buffers list")
     dump.add_argument("--out", metavar="FILE.yaml", help="write to this file (default: standard output)")
     dump.set_defaults(func=run)
     parser.set_defaults(func=lambda args: _usage(parser))
@@ -37,17 +39,19 @@ def run(args: argparse.Namespace) -> int:
     """Write the defaults; 2 for an unknown robot or an unwritable path."""
     from pathlib import Path
 
-    import robots
     from rmp import config
+    from scenarios.commands.robot_arg import suite_robot
+    from scenarios.robot_source import label, load_robot
 
-    if args.robot not in robots.names():
-        print(f"--robot: unknown robot {args.robot!r}; valid: {', '.join(robots.names())}", file=sys.stderr)
+    robot, problem = suite_robot(args)
+    if problem:
+        print(problem, file=sys.stderr)
         return EXIT_BAD_INPUT
     if args.out is not None and not Path(args.out).parent.is_dir():
         print(f"--out: folder {Path(args.out).parent} does not exist", file=sys.stderr)
         return EXIT_BAD_INPUT
-    defaults = config.defaults(robots.load(args.robot))
-    header = f"RMPflow configuration: the defaults of rmp-centroids for {args.robot}"
+    defaults = config.defaults(load_robot(robot))
+    header = f"RMPflow configuration: the defaults of rmp-centroids for {label(robot)}"
     if args.out is None:
         sys.stdout.write(config.dumps(defaults, header))
     else:

@@ -22,6 +22,7 @@ EXIT_OK, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 2, 130
 def register(subparsers) -> None:
     """Add ``tune`` to ``subparsers``."""
     from scenarios.commands.bench_suite import add_sweep_options
+    from scenarios.commands.robot_arg import add_robot_options
     from scenarios.suite import GENERATORS
 
     parser = subparsers.add_parser(
@@ -41,7 +42,7 @@ def register(subparsers) -> None:
     parser.add_argument("--n", type=int, default=8, metavar="N", help="scenarios per trial (default 8)")
     parser.add_argument("--seed", type=int, default=0, metavar="S", help="tuning seed (default 0)")
     parser.add_argument("--holdout-seed", type=int, metavar="S", help="held-out seed (default: --seed + 1)")
-    parser.add_argument("--robot", default="panda", help="robot (default panda)")
+    add_robot_options(parser)
     parser.add_argument("--resolver", metavar="NAME", help="resolver (default deterministic)")
     parser.add_argument("--workers", type=int, metavar="W", help="worker processes (default: all cores)")
     add_sweep_options(parser, out=False)
@@ -54,7 +55,6 @@ def register(subparsers) -> None:
 
 
 def _problems(args: argparse.Namespace) -> list[str]:
-    import robots
     from scenarios.suite import GENERATORS
     from scenarios.validate import resolver_names
 
@@ -68,8 +68,6 @@ def _problems(args: argparse.Namespace) -> list[str]:
         found.append(f"--workers: must be >= 1 (got {args.workers})")
     if args.suite not in GENERATORS:
         found.append(f"unknown suite {args.suite!r}; valid suites: {', '.join(sorted(GENERATORS))}")
-    if args.robot not in robots.names():
-        found.append(f"--robot: unknown robot {args.robot!r}; valid: {', '.join(robots.names())}")
     if args.resolver is not None and args.resolver not in resolver_names():
         found.append(f"--resolver: unknown resolver {args.resolver!r}; valid: {', '.join(resolver_names())}")
     for flag, value, suffixes in (("--out", args.out, (".yaml", ".yml")), ("--plot", args.plot, (".png",))):
@@ -90,13 +88,17 @@ def _bad(lines: list[str]) -> int:
 
 def run(args: argparse.Namespace) -> int:
     """Tune, write, report (see the module docstring)."""
-    import robots
+    from scenarios.commands.robot_arg import suite_robot
     from scenarios.rmpflow_config import read_config, with_config
+    from scenarios.robot_source import label, load_robot
     from scenarios.suite import generate
     from scenarios.tune.study import OptunaMissing, TuneSetup, optuna_module
 
     problems = _problems(args)
-    config, more = read_config(args.config, robots.load(args.robot) if not problems else None)
+    robot, problem = suite_robot(args)
+    if problem:
+        problems.append(problem)
+    config, more = read_config(args.config, load_robot(robot) if not problems else None)
     problems += more
     if problems:
         return _bad(problems)
@@ -107,9 +109,11 @@ def run(args: argparse.Namespace) -> int:
     resolver = args.resolver or "deterministic"
 
     def suite(seed: int):
-        return [with_config(s, None, resolver) for s in generate(args.suite, args.n, seed, args.robot)]
+        return [with_config(s, None, resolver) for s in generate(args.suite, args.n, seed, robot)]
 
-    setup = TuneSetup(args.suite, args.n, args.seed, args.robot, resolver, suite(args.seed), config)
+    setup = TuneSetup(
+        args.suite, args.n, args.seed, label(robot), resolver, suite(args.seed), config, robot_source=robot
+    )
     from scenarios.commands.bench_suite import _executor
 
     executor, problem = _executor(args)
@@ -128,8 +132,8 @@ def run(args: argparse.Namespace) -> int:
 def _tune(args, setup, executor, storage: str, suite) -> int:
     import dataclasses
 
-    import robots
     from rmp.config import dump
+    from scenarios.robot_source import load_robot
     from scenarios.tune.score import describe, evaluate
     from scenarios.tune.study import base_trial, best_trial, completed, open_study, optimize, trial_config
 
@@ -160,7 +164,7 @@ def _tune(args, setup, executor, storage: str, suite) -> int:
         ]
     )
     if best_config.joint_limit_buffers is None:  # a complete file, like rmp config dump's
-        nq = robots.load(setup.robot).nq
+        nq = load_robot(setup.robot_source).nq
         best_config = dataclasses.replace(best_config, joint_limit_buffers=(0.0,) * nq)
     dump(best_config, args.out, header)
     rows = [] if base is None else [(f"start (trial {base.number})", base, base_holdout)]

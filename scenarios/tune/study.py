@@ -46,7 +46,11 @@ def optuna_module():
 
 @dataclass
 class TuneSetup:
-    """What a study tunes on: the suite's scenarios, its labels, the base configuration and the space."""
+    """What a study tunes on: the suite's scenarios, its labels, the base configuration and the space.
+
+    ``robot`` is the robot's label in the study name (a registered name or a URDF path);
+    ``robot_source`` the robot as the suite generator takes it (the name, or its ``[robot]`` table).
+    """
 
     suite: str
     n: int
@@ -55,6 +59,7 @@ class TuneSetup:
     resolver: str
     scenarios: Sequence
     base: object | None = None
+    robot_source: object | None = None
 
     @property
     def space(self) -> dict[str, tuple[float, float]]:

@@ -181,3 +181,21 @@ def test_suite_takes_a_urdf_path(arm_file, capsys):
 def test_suite_with_a_bad_urdf_exits_2(tmp_path, capsys):
     assert main(["bench", "suite", "reach-avoid", "--robot", str(tmp_path / "gone.urdf")]) == 2
     assert "gone.urdf" in capsys.readouterr().err
+
+
+def test_config_dump_takes_a_urdf(arm_file, capsys):
+    import yaml
+
+    assert main(["config", "dump", "--robot", str(arm_file)]) == 0
+    text = capsys.readouterr().out
+    assert str(arm_file) in text.splitlines()[0]
+    assert len(yaml.safe_load(text)["joint_limit_buffers"]) == robots.load(arm_file).nq
+
+
+@pytest.mark.parametrize("command", [["config", "dump"], ["tune", "reach-avoid", "--trials", "1"]])
+def test_suite_commands_name_a_missing_urdf(command, tmp_path, capsys):
+    out = tmp_path / "best.yaml"
+    extra = ["--out", str(out)] if command[0] == "tune" else []
+    assert main([*command, "--robot", str(tmp_path / "nowhere.urdf"), *extra]) == 2
+    assert "nowhere.urdf" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
