@@ -469,7 +469,7 @@ def spheres_from_document(robot: Robot, document: dict) -> Spheres:
     frames = tuple(row["frame"] for row in rows)
     return Spheres(
         frames,
-        np.array([robot.model.getFrameId(f) for f in frames], dtype=int),
+        np.array([robot.model.getFrameId(f, pin.BODY) for f in frames], dtype=int),
         np.array([row["center"] for row in rows], dtype=float).reshape(-1, 3),
         np.array([row["radius"] for row in rows], dtype=float),
     )

@@ -11,9 +11,10 @@ import numpy as np
 import pinocchio as pin
 
 from robots.errors import RobotDataMissing, UnknownRobot
-from robots.paths import robot_file, share_dir
+from robots.paths import robot_file, share_dir, spec_file
 from robots.robot import Robot, Spheres
 from robots.spec import SPECS, RobotSpec
+from robots.urdf_edit import bounded_urdf_text
 
 
 def names() -> list[str]:
@@ -47,8 +48,8 @@ def load(name: str) -> Robot:
 
     """
     entry = spec(name)
-    urdf, srdf, package_dir = robot_file(entry.urdf), robot_file(entry.srdf), share_dir()
-    model, collision, visual = pin.buildModelsFromUrdf(str(urdf), package_dirs=[str(package_dir)])
+    urdf, srdf, package_dir = robot_file(entry.urdf), spec_file(entry.srdf), share_dir()
+    model, collision, visual = build_models(urdf, package_dir)
     if entry.locked:
         q_ref = pin.neutral(model)
         lock_ids = []
@@ -92,6 +93,17 @@ def load(name: str) -> Robot:
     )
 
 
+def build_models(urdf, package_dir) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:
+    """Build the kinematic, collision and visual models of ``urdf``, continuous joints made revolute."""
+    text = bounded_urdf_text(urdf)
+    model = pin.buildModelFromXML(text)
+    geometry = [
+        pin.buildGeomFromUrdfString(model, text, kind, package_dirs=[str(package_dir)])
+        for kind in (pin.GeometryType.COLLISION, pin.GeometryType.VISUAL)
+    ]
+    return model, geometry[0], geometry[1]
+
+
 def spheres_file(name: str):
     """Return the packaged data file of robot ``name``'s control spheres."""
     return resources.files("robots") / "data" / f"{name}_spheres.json"
@@ -108,7 +120,7 @@ def load_spheres(name: str, model: pin.Model) -> Spheres:
     data = json.loads(file.read_text())
     rows = data["spheres"]
     frames = tuple(row["frame"] for row in rows)
-    frame_ids = np.array([model.getFrameId(frame) for frame in frames], dtype=int)
+    frame_ids = np.array([model.getFrameId(frame, pin.BODY) for frame in frames], dtype=int)
     if np.any(frame_ids >= model.nframes):
         missing = sorted({f for f, i in zip(frames, frame_ids, strict=True) if i >= model.nframes})
         raise RobotDataMissing(f"spheres of {name!r} name frames the model lacks: {missing}")

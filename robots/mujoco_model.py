@@ -5,7 +5,9 @@ links, inertias, joint axes and limits, and then edits the :class:`mujoco.MjSpec
 
 - ``package://`` mesh paths point at the installed files under ``robot.package_dir``; ``<visual>`` elements
   are dropped (most are COLLADA ``.dae`` files, which MuJoCo cannot read), so the collision geometry (STL
-  meshes and primitives) is both what collides and what is drawn. MuJoCo collides meshes through their
+  meshes and primitives) is both what collides and what is drawn. A collision mesh MuJoCo cannot decode (the
+  Kinova's ``.dae`` files) is converted to STL in a user cache (:mod:`robots.mesh_convert`); continuous
+  joints are bounded as in the Pinocchio model (:mod:`robots.urdf_edit`). MuJoCo collides meshes through their
   convex hulls, as the Pinocchio collision model does.
 - Static links are kept as bodies (``fusestatic=False``) and a site named :data:`EE_SITE` sits at the tool
   frame ``robot.ee_frame``, placed from the Pinocchio frame so the two agree to round-off.
@@ -48,7 +50,9 @@ import pinocchio as pin
 
 from rmp.geometry.primitives import Box, Capsule, Plane, Sphere
 from robots.errors import RobotError
+from robots.mesh_convert import mujoco_mesh
 from robots.robot import Robot
+from robots.urdf_edit import bounded_urdf
 
 EE_SITE = "ee"
 """Name of the tool-centre site (at ``robot.ee_frame``)."""
@@ -128,12 +132,12 @@ def build_spec(
 
 def urdf_text(robot: Robot) -> str:
     """Return the robot's URDF, ready for MuJoCo: absolute mesh paths, no visuals, static links kept."""
-    root = ElementTree.parse(robot.urdf_path).getroot()
+    root = bounded_urdf(robot.urdf_path)
     for link in root.findall("link"):
         for visual in link.findall("visual"):
             link.remove(visual)
     for mesh in root.iter("mesh"):
-        mesh.set("filename", resolve_package(mesh.get("filename", ""), robot.package_dir))
+        mesh.set("filename", str(mujoco_mesh(resolve_package(mesh.get("filename", ""), robot.package_dir))))
     for extension in root.findall("mujoco"):
         root.remove(extension)
     extension = ElementTree.SubElement(root, "mujoco")

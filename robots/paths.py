@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+from importlib import resources
 from importlib import metadata
 from pathlib import Path
 
@@ -42,6 +43,26 @@ def robot_file(relative: str) -> Path:
 
     """
     path = share_dir() / "example-robot-data" / "robots" / relative
+    if not path.is_file():
+        raise RobotDataMissing(f"missing robot file {path}")
+    return path
+
+
+PACKAGE_PREFIX = "robots/"
+"""A spec path starting with this names a file shipped in this package (``robots/data/...``)."""
+
+
+def spec_file(relative: str) -> Path:
+    """Return the file of a spec path: inside this package if it starts with :data:`PACKAGE_PREFIX`, else
+    inside ``example-robot-data/robots`` (:func:`robot_file`).
+
+    Raises:
+        RobotDataMissing: if the file does not exist.
+
+    """
+    if not relative.startswith(PACKAGE_PREFIX):
+        return robot_file(relative)
+    path = Path(str(resources.files("robots").joinpath(relative[len(PACKAGE_PREFIX) :])))
     if not path.is_file():
         raise RobotDataMissing(f"missing robot file {path}")
     return path

@@ -12,7 +12,8 @@ class RobotSpec:
     Attributes:
         name: registry name (``robots.load(name)``).
         urdf: URDF path relative to ``example-robot-data/robots``.
-        srdf: SRDF path (disabled collision pairs), same root.
+        srdf: SRDF path (disabled collision pairs), same root; a path starting with ``robots/`` is a file
+            shipped in this package (for arms whose data has no SRDF with disabled pairs).
         ee_frame: end-effector (tool-centre) frame name.
         home: home configuration of the unlocked joints [rad].
         locked: joints removed from the model, with the value they are locked at [rad or m].
@@ -62,6 +63,63 @@ SPECS: dict[str, RobotSpec] = {
             home=(0.0, -0.3, 0.0, 1.0, 0.0, 1.3, 0.0),
             accel_limit=(10.0, 10.0, 10.0, 10.0, 12.0, 12.0, 12.0),
             description="UFACTORY xArm7, 7 joints",
+        ),
+        RobotSpec(
+            name="ur3",
+            urdf="ur_description/urdf/ur3_robot.urdf",
+            srdf="ur_description/srdf/ur3_gripper.srdf",
+            ee_frame="tool0",
+            home=(0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0),
+            accel_limit=(8.0, 8.0, 8.0, 12.0, 12.0, 12.0),
+            description="Universal Robots UR3, 6 joints",
+        ),
+        RobotSpec(
+            name="ur10",
+            urdf="ur_description/urdf/ur10_robot.urdf",
+            srdf="robots/data/ur10.srdf",
+            ee_frame="tool0",
+            home=(0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0),
+            accel_limit=(6.0, 6.0, 8.0, 12.0, 12.0, 12.0),
+            description="Universal Robots UR10, 6 joints",
+        ),
+        RobotSpec(
+            name="z1",
+            urdf="z1_description/urdf/z1.urdf",
+            srdf="robots/data/z1.srdf",
+            ee_frame="gripperMover",
+            home=(0.0, 1.5, -1.0, -0.5, 0.0, 0.0),
+            accel_limit=(10.0, 10.0, 10.0, 10.0, 10.0, 10.0),
+            locked={"jointGripper": 0.0},
+            description="Unitree Z1, 6 joints (gripper locked closed)",
+        ),
+        RobotSpec(
+            name="kinova",
+            urdf="kinova_description/robots/kinova.urdf",
+            srdf="robots/data/kinova.srdf",
+            ee_frame="j2s6s200_end_effector",
+            home=(3.23, 2.92, 1.0, 4.2, 1.44, 1.32),
+            accel_limit=(4.0, 4.0, 4.0, 6.0, 6.0, 6.0),
+            description="Kinova Jaco 2 (j2s6s200), 6 joints, two fixed fingers",
+        ),
+        RobotSpec(
+            name="so100",
+            urdf="so_arm_description/urdf/so100.urdf",
+            srdf="robots/data/so100.srdf",
+            ee_frame="jaw",
+            home=(1.5708, 1.5, -1.5, 0.0, 0.0),
+            accel_limit=(10.0, 10.0, 10.0, 10.0, 10.0),
+            locked={"gripper_joint": 0.0},
+            description="SO-ARM100 (LeRobot), 5 joints (gripper locked closed)",
+        ),
+        RobotSpec(
+            name="so101",
+            urdf="so_arm_description/urdf/so101.urdf",
+            srdf="robots/data/so101.srdf",
+            ee_frame="gripper_frame_link",
+            home=(0.0, -0.5, 0.5, 1.0, 0.0),
+            accel_limit=(10.0, 10.0, 10.0, 10.0, 10.0),
+            locked={"gripper": 0.0},
+            description="SO-101 (LeRobot), 5 joints (gripper locked closed)",
         ),
     )
 }
