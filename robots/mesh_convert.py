@@ -2,9 +2,9 @@
 
 MuJoCo decodes STL, OBJ and MSH meshes only; example-robot-data ships some collision meshes as COLLADA
 (``.dae``, the Kinova arm). Pinocchio and coal read those through assimp, so the same loader
-(:class:`coal.MeshLoader`, unit scale) reads the file here and its triangles are written as a binary STL: MuJoCo
-then sees exactly the vertices that the Pinocchio collision model holds (the URDF's ``scale`` is applied by
-both afterwards). Nothing is downloaded.
+(:class:`coal.MeshLoader`, unit scale) reads the file here and its triangles are written as a binary STL:
+MuJoCo then sees exactly the vertices that the Pinocchio collision model holds (the URDF's ``scale`` is
+applied by both afterwards). Nothing is downloaded.
 
 The converted file is ``{cache}/{stem}-{digest}.stl``, where ``digest`` is the SHA-256 of the source bytes (an
 edited mesh gets a new file) and ``cache`` is :data:`CACHE_ENV` if set, else

@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import functools
-from importlib import resources
-from importlib import metadata
+from importlib import metadata, resources
 from pathlib import Path
 
 from robots.errors import RobotDataMissing
@@ -53,8 +52,10 @@ PACKAGE_PREFIX = "robots/"
 
 
 def spec_file(relative: str) -> Path:
-    """Return the file of a spec path: inside this package if it starts with :data:`PACKAGE_PREFIX`, else
-    inside ``example-robot-data/robots`` (:func:`robot_file`).
+    """Return the file of a spec path.
+
+    A path that starts with :data:`PACKAGE_PREFIX` is inside this package, any other is inside
+    ``example-robot-data/robots`` (:func:`robot_file`).
 
     Raises:
         RobotDataMissing: if the file does not exist.

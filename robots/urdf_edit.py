@@ -23,7 +23,8 @@ CONTINUOUS_LIMIT = 2.0 * math.pi
 def bounded_urdf(path: str | Path) -> ElementTree.Element:
     """Parse the URDF ``path`` and return its root with every continuous joint made revolute.
 
-    The joint keeps its velocity and effort limits; ``lower``/``upper`` become ``-/+`` :data:`CONTINUOUS_LIMIT`.
+    The joint keeps its velocity and effort limits; ``lower``/``upper`` become ``-/+``
+    :data:`CONTINUOUS_LIMIT`.
     """
     root = ElementTree.parse(path).getroot()
     rename_clashing_joints(root)

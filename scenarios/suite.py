@@ -8,7 +8,11 @@ larger suite are the same.
 self-collision), drawn within the joint limits shrunk by 10 % and kept if it lies in a comfortable workspace
 shell at least 0.35 m from the start tool position; one to three spheres or boxes sit near the straight
 segment from the start tool position to the target, each clear of the target and of the robot at its start
-configuration.
+configuration. These lengths are laid out for arms whose tool reaches at least :data:`REFERENCE_REACH_M`
+from the base axis (:func:`horizontal_reach`); for a smaller arm every length of the generator (shell,
+distances, obstacle sizes and clearances) is multiplied by :func:`workspace_scale`, ``reach /
+REFERENCE_REACH_M``, so a 0.4 m arm gets the same kind of problem as the xArm7. The random draws do not
+depend on the scale.
 """
 
 from __future__ import annotations
@@ -27,6 +31,31 @@ from scenarios.obstacles import point_distance
 from scenarios.schema import Scenario
 
 GENERATORS: dict[str, Callable[..., list[Scenario]]] = {}
+REFERENCE_REACH_M = 0.75
+"""Horizontal reach [m] for which the ``reach-avoid`` lengths are laid out (scale 1 at or above it)."""
+REACH_SAMPLES = 2000
+
+
+@functools.cache
+def horizontal_reach(robot: str) -> float:
+    """Return the largest distance [m] of the tool from the base axis over seeded random configurations.
+
+    :data:`REACH_SAMPLES` configurations drawn uniformly within the joint limits (seed 0): a deterministic
+    estimate of the arm's size from below (the true reach is at least this).
+    """
+    model = robots.load(robot)
+    data, frame_id = model.model.createData(), model.model.getFrameId(model.ee_frame)
+    rng = np.random.default_rng(0)
+    best = 0.0
+    for q in rng.uniform(model.q_min, model.q_max, (REACH_SAMPLES, model.nq)):
+        pin.framesForwardKinematics(model.model, data, q)
+        best = max(best, float(np.hypot(*data.oMf[frame_id].translation[:2])))
+    return best
+
+
+def workspace_scale(robot: str) -> float:
+    """Return the factor on every length of the ``reach-avoid`` generator: ``min(1, reach / 0.75 m)``."""
+    return min(1.0, horizontal_reach(robot) / REFERENCE_REACH_M)
 
 
 def generator(name: str):
@@ -82,25 +111,28 @@ def _tool_position(robot, q: np.ndarray, frame_id: int) -> np.ndarray:
     return data.oMf[frame_id].translation.copy()
 
 
-def _reachable_target(robot, rng: np.random.Generator, start: np.ndarray, frame_id: int) -> np.ndarray:
+def _reachable_target(
+    robot, rng: np.random.Generator, start: np.ndarray, frame_id: int, scale: float = 1.0
+) -> np.ndarray:
     middle, half = 0.5 * (robot.q_min + robot.q_max), 0.5 * (robot.q_max - robot.q_min)
     for _ in range(1000):
         q = middle + 0.9 * half * rng.uniform(-1.0, 1.0, robot.nq)
         p = _tool_position(robot, q, frame_id)
-        radial = float(np.hypot(p[0], p[1]))
-        if 0.35 <= radial <= 0.7 and 0.12 <= p[2] <= 0.7 and p[0] > 0.0 and np.linalg.norm(p - start) >= 0.35:
+        radial, height = float(np.hypot(p[0], p[1])) / scale, p[2] / scale
+        far = np.linalg.norm(p - start) >= 0.35 * scale
+        if 0.35 <= radial <= 0.7 and 0.12 <= height <= 0.7 and p[0] > 0.0 and far:
             return p
     raise RuntimeError("no target found in the workspace shell after 1000 draws")
 
 
-def _obstacle(rng, start, target, body_points, robot: str = "panda") -> dict | None:
+def _obstacle(rng, start, target, body_points, robot: str = "panda", scale: float = 1.0) -> dict | None:
     segment = target - start
     s = rng.uniform(0.35, 0.65)
     direction = rng.normal(size=3)
     direction -= direction.dot(segment) / segment.dot(segment) * segment
     direction /= np.linalg.norm(direction)
-    center = start + s * segment + rng.uniform(0.0, 0.05) * direction
-    size = float(rng.uniform(0.03, 0.06))
+    center = start + s * segment + scale * rng.uniform(0.0, 0.05) * direction
+    size = scale * float(rng.uniform(0.03, 0.06))
     if rng.uniform() < 0.5:
         spec = {"type": "sphere", "center": center.round(4).tolist(), "radius": round(size, 4)}
         from rmp.geometry import Sphere
@@ -114,13 +146,13 @@ def _obstacle(rng, start, target, body_points, robot: str = "panda") -> dict | N
 
         primitive = Box(center.round(4), half)
         extent = float(np.linalg.norm(half))
-    if center[2] - extent < 0.03:  # above the floor
+    if center[2] - extent < 0.03 * scale:  # above the floor
         return None
-    if point_distance(primitive, target) < 0.12:
+    if point_distance(primitive, target) < 0.12 * scale:
         return None
-    if min(point_distance(primitive, p) for p in body_points) < 0.12:
+    if min(point_distance(primitive, p) for p in body_points) < 0.12 * scale:
         return None
-    if start_clearance(robot, [primitive]) < 0.03:  # the control spheres, which reach past the link axes
+    if start_clearance(robot, [primitive]) < 0.03 * scale:  # the control spheres, which reach past the links
         return None
     return spec
 
@@ -140,17 +172,18 @@ def reach_avoid(n: int, seed: int = 0, robot: str = "panda") -> list[Scenario]:
     """Random feasible reach/avoid scenarios (see the module docstring)."""
     model = robots.load(robot)
     start, body_points, frame_id = _robot_geometry(robot)
+    scale = workspace_scale(robot)
     out = []
     for i in range(n):
         rng = np.random.default_rng([seed, i])
         obstacles: list[dict] = []
         while not obstacles:  # a target where no obstacle fits near the path is drawn again
-            target = _reachable_target(model, rng, start, frame_id)
+            target = _reachable_target(model, rng, start, frame_id, scale)
             wanted = int(rng.integers(1, 4))
             for _ in range(50):
                 if len(obstacles) == wanted:
                     break
-                spec = _obstacle(rng, start, target, body_points, robot)
+                spec = _obstacle(rng, start, target, body_points, robot, scale)
                 if spec is not None:
                     obstacles.append(spec)
         out.append(

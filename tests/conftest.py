@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import warnings
 
 import numpy as np
@@ -10,6 +11,23 @@ import pytest
 import robots
 
 ROBOT_NAMES = ("panda", "ur5", "xarm7")
+ALL_ROBOTS = tuple(robots.names())
+"""Every built-in arm (the per-arm checks: task-map derivatives, MuJoCo agreement, suites)."""
+
+
+@pytest.fixture(scope="session", autouse=True)
+def mesh_cache(tmp_path_factory):
+    """Converted meshes go to a temporary folder, not the user's cache."""
+    from robots.mesh_convert import CACHE_ENV
+
+    folder = tmp_path_factory.mktemp("mesh-cache")
+    previous = os.environ.get(CACHE_ENV)
+    os.environ[CACHE_ENV] = str(folder)
+    yield folder
+    if previous is None:
+        os.environ.pop(CACHE_ENV, None)
+    else:
+        os.environ[CACHE_ENV] = previous
 
 
 def load_robot(name: str):
@@ -22,6 +40,12 @@ def load_robot(name: str):
 @pytest.fixture(scope="session", params=ROBOT_NAMES)
 def any_robot(request):
     """Each registered robot in turn (loaded once per session)."""
+    return load_robot(request.param)
+
+
+@pytest.fixture(scope="session", params=ALL_ROBOTS)
+def every_robot(request):
+    """Every built-in arm in turn (loaded once per session)."""
     return load_robot(request.param)
 
 

@@ -43,21 +43,21 @@ def fd_check(robot, task_map, seed: int, rtol: float = 1e-5, atol: float = 1e-6,
 
 
 @pytest.mark.parametrize("seed", range(4))
-def test_frame_position(any_robot, seed):
-    fd_check(any_robot, FramePosition(any_robot.ee_frame, offset=[0.01, -0.02, 0.03]), seed)
+def test_frame_position(every_robot, seed):
+    fd_check(every_robot, FramePosition(every_robot.ee_frame, offset=[0.01, -0.02, 0.03]), seed)
 
 
 @pytest.mark.parametrize("seed", range(4))
 @pytest.mark.parametrize("axes", ["z", "xyz"])
-def test_frame_axes(any_robot, seed, axes):
-    fd_check(any_robot, FrameAxes(any_robot.ee_frame, axes), seed)
+def test_frame_axes(every_robot, seed, axes):
+    fd_check(every_robot, FrameAxes(every_robot.ee_frame, axes), seed)
 
 
 @pytest.mark.parametrize("seed", range(2))
-def test_joint_maps(any_robot, seed):
-    fd_check(any_robot, JointSpace(), seed)
-    fd_check(any_robot, JointSpace(any_robot.joint_names[1:3]), seed)
-    fd_check(any_robot, JointLimitDistance(), seed)
+def test_joint_maps(every_robot, seed):
+    fd_check(every_robot, JointSpace(), seed)
+    fd_check(every_robot, JointSpace(every_robot.joint_names[1:3]), seed)
+    fd_check(every_robot, JointLimitDistance(), seed)
 
 
 def _spheres(robot, rng, count=12):
@@ -84,9 +84,9 @@ OBSTACLE_SETS = {
 
 @pytest.mark.parametrize("kind", sorted(OBSTACLE_SETS))
 @pytest.mark.parametrize("seed", range(3))
-def test_sphere_obstacle_distance(any_robot, kind, seed):
+def test_sphere_obstacle_distance(every_robot, kind, seed):
     rng = np.random.default_rng(100 + seed)
-    fd_check(any_robot, SphereObstacleDistance(_spheres(any_robot, rng), OBSTACLE_SETS[kind]), seed)
+    fd_check(every_robot, SphereObstacleDistance(_spheres(every_robot, rng), OBSTACLE_SETS[kind]), seed)
 
 
 def test_sphere_obstacle_distance_moving_obstacle(panda):
@@ -123,12 +123,12 @@ def test_sphere_cutoff_drops_far_pairs(panda):
 
 
 @pytest.mark.parametrize("seed", range(3))
-def test_link_pair_distance_jacobian(any_robot, seed):
+def test_link_pair_distance_jacobian(every_robot, seed):
     """Coal distances between link hulls: exact Jacobian; Jdot v is the material-point term (documented)."""
     rng = np.random.default_rng(seed)
-    q, v = random_state(any_robot, rng)
-    m = GeometryPairDistance(any_robot.collision_model, any_robot.self_collision_pairs)
-    kin = Kinematics(any_robot.model)
+    q, v = random_state(every_robot, rng)
+    m = GeometryPairDistance(every_robot.collision_model, every_robot.self_collision_pairs)
+    kin = Kinematics(every_robot.model)
     m.bind(kin)
 
     def distances(qq):
@@ -141,7 +141,7 @@ def test_link_pair_distance_jacobian(any_robot, seed):
     # directional derivative along random joint directions; polytope distances are piecewise smooth, so
     # compare where the distance is clearly positive and check most pairs agree tightly
     for _ in range(3):
-        dq = rng.normal(size=any_robot.nv)
+        dq = rng.normal(size=every_robot.nv)
         dq /= np.linalg.norm(dq)
         fd = (distances(q + H * dq) - distances(q - H * dq)) / (2 * H)
         err = np.abs(fd - J @ dq)
@@ -151,16 +151,18 @@ def test_link_pair_distance_jacobian(any_robot, seed):
 
 
 @pytest.mark.parametrize("seed", range(3))
-def test_link_pair_cutoff_keeps_the_pairs_within_it(any_robot, seed):
+def test_link_pair_cutoff_keeps_the_pairs_within_it(every_robot, seed):
     """With a cutoff, exactly the pairs closer than it are tasks, and the minimum is the same as without."""
-    q, v = random_state(any_robot, np.random.default_rng(seed))
-    kin = Kinematics(any_robot.model)
-    full = GeometryPairDistance(any_robot.collision_model, any_robot.self_collision_pairs)
+    q, v = random_state(every_robot, np.random.default_rng(seed))
+    kin = Kinematics(every_robot.model)
+    full = GeometryPairDistance(every_robot.collision_model, every_robot.self_collision_pairs)
     full.bind(kin)
     kin.compute(q, v)
     x = full.compute(kin).x[:, 0].copy()
     for cutoff in (x.min() - 1e-3, np.median(x)):
-        cut = GeometryPairDistance(any_robot.collision_model, any_robot.self_collision_pairs, cutoff=cutoff)
+        cut = GeometryPairDistance(
+            every_robot.collision_model, every_robot.self_collision_pairs, cutoff=cutoff
+        )
         cut.bind(kin)
         state = cut.compute(kin)
         assert cut.min_distance == pytest.approx(full.min_distance, abs=1e-12)

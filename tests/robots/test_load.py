@@ -6,7 +6,7 @@ import pytest
 
 import robots
 
-NV = {"panda": 7, "ur5": 6, "xarm7": 7}
+NV = {"panda": 7, "ur5": 6, "xarm7": 7, "ur3": 6, "ur10": 6, "z1": 6, "kinova": 6, "so100": 5, "so101": 5}
 
 
 @pytest.fixture(scope="module", params=sorted(NV))

@@ -20,13 +20,13 @@ from robots.mujoco_model import (
     obstacle_name,
     urdf_text,
 )
-from tests.conftest import ROBOT_NAMES, load_robot
+from tests.conftest import ALL_ROBOTS, load_robot
 
 
 @pytest.fixture(scope="module")
-def world(any_robot):
-    model = build_model(any_robot)
-    return any_robot, model, mujoco.MjData(model)
+def world(every_robot):
+    model = build_model(every_robot)
+    return every_robot, model, mujoco.MjData(model)
 
 
 def random_configurations(robot, count, seed):
@@ -120,7 +120,7 @@ def test_panda_fingers_are_locked():
 
 
 def test_meshes_resolved_to_installed_files():
-    for name in ROBOT_NAMES:
+    for name in ALL_ROBOTS:
         spec = build_spec(load_robot(name))
         assert spec.meshes
         for mesh in spec.meshes:
