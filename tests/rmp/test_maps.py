@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import coal
 import numpy as np
 import pytest
 
@@ -13,6 +14,7 @@ from robots.robot import Spheres
 from tests.conftest import random_state
 
 H = 1e-6
+ROUND = (coal.Cylinder, coal.Sphere, coal.Capsule)
 
 
 def fd_check(robot, task_map, seed: int, rtol: float = 1e-5, atol: float = 1e-6, jdv_atol: float = 1e-5):
@@ -139,15 +141,27 @@ def test_link_pair_distance_jacobian(every_robot, seed):
     s = m.compute(kin)
     J = s.J[:, 0, :].copy()
     # directional derivative along random joint directions; polytope distances are piecewise smooth, so
-    # compare where the distance is clearly positive and check most pairs agree tightly
+    # compare where the distance is clearly positive and check most pairs agree tightly. GJK is exact on
+    # polytopes but iterative on round primitives (the Z1's cylinders): their distances are accurate to
+    # the 1e-9 m tolerance only, which a 1e-6 step would turn into 5e-4 of noise, so they take a 1e-4 step.
+    objects = every_robot.collision_model.geometryObjects
+    round_pair = np.array(
+        [
+            isinstance(objects[p.first].geometry, ROUND) or isinstance(objects[p.second].geometry, ROUND)
+            for p in every_robot.collision_model.collisionPairs
+        ]
+    )
+    positive = s.x[:, 0] > 1e-3
     for _ in range(3):
         dq = rng.normal(size=every_robot.nv)
         dq /= np.linalg.norm(dq)
-        fd = (distances(q + H * dq) - distances(q - H * dq)) / (2 * H)
-        err = np.abs(fd - J @ dq)
-        positive = s.x[:, 0] > 1e-3
-        assert np.median(err[positive]) < 1e-6
-        assert np.mean(err[positive] < 1e-4) > 0.9
+        for step, chosen in ((H, positive & ~round_pair), (1e-4, positive & round_pair)):
+            if not chosen.any():
+                continue
+            fd = (distances(q + step * dq) - distances(q - step * dq)) / (2 * step)
+            err = np.abs(fd - J @ dq)[chosen]
+            assert np.median(err) < 1e-6 if step == H else np.median(err) < 1e-5
+            assert np.mean(err < 1e-4) > 0.9
 
 
 @pytest.mark.parametrize("seed", range(3))

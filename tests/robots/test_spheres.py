@@ -83,7 +83,7 @@ def test_spheres_are_few_and_not_bloated(robot_links):
         mask = frames == name
         assert 1 <= mask.sum() <= fit_spheres.MAX_SPHERES
         # every sphere point lies within 5 cm of the link's solid (6 cm on the UR10, whose upper arm and
-        # forearm hulls are 18 cm thick tubes with wider joint housings)
+        # forearm are long thick tubes with wider joint housings: 7 spheres leave 59 mm)
         limit = 0.06 if robot.name == "ur10" else 0.05
         assert fit_spheres.bloat_bound(link, spheres.centers[mask], spheres.radii[mask]) <= limit
 
