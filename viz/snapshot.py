@@ -34,6 +34,9 @@ CAMERA_ELEVATION_DEG = -22.0
 HEADLIGHT_AMBIENT = (0.3, 0.3, 0.3)
 HEADLIGHT_DIFFUSE = (0.5, 0.5, 0.5)
 TARGET_RADIUS_M = 0.02
+#: Arm length [m] the camera is framed for; a shorter arm gets the look-at point, distance and target balls
+#: scaled by ``length / CAMERA_REFERENCE_LENGTH_M`` (:func:`camera_scale`).
+CAMERA_REFERENCE_LENGTH_M = 1.0
 TARGET_RGBA = (0.1, 0.75, 0.25, 1.0)
 
 
@@ -65,6 +68,19 @@ def _gl_context(width: int, height: int):
         except Exception as error:  # noqa: BLE001 - any backend failure means "try the next one"
             errors.append(f"{name}: {type(error).__name__}: {error}")
     raise _NoContextError("; ".join(errors), retry_in_child=skipped)
+
+
+def camera_scale(robot) -> float:
+    """Return ``min(1, L / CAMERA_REFERENCE_LENGTH_M)``, ``L`` [m] the arm's length.
+
+    ``L`` is the sum of the joint offsets along the chain and the tool frame's offset, a size that does not
+    depend on the configuration (1.4 m for the Panda, 0.5 m for the SO-ARM100).
+    """
+    model = robot.model
+    tool = model.frames[model.getFrameId(robot.ee_frame)].placement.translation
+    offsets = [model.jointPlacements[j].translation for j in range(1, model.njoints)]
+    length = float(np.sum(np.linalg.norm([*offsets, tool], axis=1)))
+    return min(1.0, length / CAMERA_REFERENCE_LENGTH_M)
 
 
 def render_array(
@@ -118,8 +134,9 @@ def render_array(
     try:
         camera = mujoco.MjvCamera()
         camera.type = mujoco.mjtCamera.mjCAMERA_FREE
-        camera.lookat[:] = CAMERA_LOOKAT_M
-        camera.distance = CAMERA_DISTANCE_M
+        scale = camera_scale(robot)
+        camera.lookat[:] = scale * np.asarray(CAMERA_LOOKAT_M)
+        camera.distance = scale * CAMERA_DISTANCE_M
         camera.azimuth = CAMERA_AZIMUTH_DEG
         camera.elevation = CAMERA_ELEVATION_DEG
         scene = mujoco.MjvScene(model, maxgeom=10000)
@@ -132,7 +149,7 @@ def render_array(
             mujoco.mjv_initGeom(
                 scene.geoms[scene.ngeom],
                 mujoco.mjtGeom.mjGEOM_SPHERE,
-                np.array([TARGET_RADIUS_M, 0.0, 0.0]),
+                np.array([scale * TARGET_RADIUS_M, 0.0, 0.0]),
                 np.asarray(position, dtype=float),
                 np.eye(3).ravel(),
                 np.array(TARGET_RGBA, dtype=np.float32),

@@ -75,12 +75,10 @@ def test_acceleration_limits(arm):
     assert robot.nq == robot.nv  # continuous joints are loaded bounded
 
 
-def test_grippers_are_locked(arm):
-    robot, _ = arm
-    word = GRIPPERS.get(robot.name)
-    if word is None:
-        pytest.skip(f"{robot.name} has no gripper joint")
-    assert robot.locked and not any(word in name for name in robot.joint_names)
+@pytest.mark.parametrize("name", sorted(GRIPPERS))
+def test_grippers_are_locked(name):
+    robot = load_robot(name)
+    assert robot.locked and not any(GRIPPERS[name] in joint for joint in robot.joint_names)
 
 
 def test_every_arm_has_control_spheres_on_its_moving_links(arm):
