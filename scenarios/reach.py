@@ -9,6 +9,10 @@ second joint) than the sum of those distances from the shoulder to the tool fram
 
 That sum is the reach estimate; a target farther from the shoulder than it is certainly unreachable. A target
 inside it may still be unreachable (joint limits, the base): the estimate only rejects the impossible.
+
+The shoulder stays in place only if it lies on the first joint's axis; where it does not (the SO-ARM arms, the
+URs), it turns about that axis at a fixed distance ``e``. The centre is then the foot ``c`` of the shoulder on
+that axis, which never moves, and ``|p_tool - c| <= e + (the sum above)`` is the reach.
 """
 
 from __future__ import annotations
@@ -32,6 +36,10 @@ def reach_estimate(robot_name: str) -> tuple[np.ndarray, float]:
     tool = data.oMf[model.getFrameId(robot.ee_frame)].translation.copy()
     points = np.vstack([*origins, tool])
     reach = float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
-    shoulder = origins[0]
+    jacobian = pin.computeJointJacobians(model, data, robot.home)
+    axis = jacobian[3:, model.joints[1].idx_v] / np.linalg.norm(jacobian[3:, model.joints[1].idx_v])
+    base = data.oMi[1].translation
+    shoulder = base + float(np.dot(origins[0] - base, axis)) * axis
+    reach += float(np.linalg.norm(origins[0] - shoulder))
     shoulder.setflags(write=False)
     return shoulder, reach

@@ -5,6 +5,7 @@ import pytest
 
 from scenarios.obstacles import build_primitive, point_distance
 from scenarios.suite import aggregate, generate, horizontal_reach, run_suite, workspace_scale
+from scenarios.validate import problems
 from tests.conftest import ALL_ROBOTS
 
 N = 20
@@ -48,3 +49,10 @@ def test_small_arms_get_a_scaled_shell(name):
         assert 0.12 * scale - 1e-4 <= target[2] <= 0.7 * scale + 1e-4
         for spec in scenario.obstacles:
             assert point_distance(build_primitive(spec), target) >= 0.12 * scale - 1e-4
+
+
+@pytest.mark.parametrize("name", ALL_ROBOTS)
+def test_generated_scenarios_pass_validation_on_every_arm(name):
+    """In particular the reach check, which must hold for arms whose shoulder is off the base axis."""
+    for scenario in generate("reach-avoid", 5, seed=1, robot=name):
+        assert problems(scenario) == []

@@ -15,6 +15,7 @@ from scenarios.output import write_bytes, write_json, write_npz
 from scenarios.progress import GoalTracker
 from scenarios.reach import reach_estimate
 from scenarios.schema import SphereSpec
+from tests.conftest import ALL_ROBOTS
 
 
 def _sphere(motion):
@@ -64,13 +65,14 @@ def test_point_distances():
     assert point_distance(Plane([0, 0, 1], 0.25), p) == pytest.approx(0.75)
 
 
-def test_reach_estimate_bounds_reachable_points():
+@pytest.mark.parametrize("name", ALL_ROBOTS)
+def test_reach_estimate_bounds_reachable_points(name):
     import pinocchio as pin
 
     import robots
 
-    robot = robots.load("panda")
-    shoulder, reach = reach_estimate("panda")
+    robot = robots.load(name)
+    shoulder, reach = reach_estimate(name)
     rng = np.random.default_rng(0)
     data = robot.model.createData()
     frame = robot.model.getFrameId(robot.ee_frame)
