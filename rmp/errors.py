@@ -41,5 +41,23 @@ class InvalidGain(RmpError, ValueError):
     """A leaf or resolver parameter outside its allowed range."""
 
 
+class InvalidNode(RmpError, TypeError):
+    """A :class:`rmp.maps.Node` built on something that is not a task map, or from non-functions."""
+
+
 class InfeasibleError(RmpError):
     """A constrained resolve whose QP has no solution."""
+
+
+class GeometryFileError(RmpError, ValueError):
+    """A mesh or point-cloud file that cannot be used: missing, empty, malformed, no faces, unknown format.
+
+    Attributes:
+        path: the file as given.
+        reason: what is wrong with it.
+
+    """
+
+    def __init__(self, path, reason: str):
+        self.path, self.reason = str(path), reason
+        super().__init__(f"{self.path}: {reason}")

@@ -8,7 +8,8 @@ applied by both afterwards). Nothing is downloaded.
 
 The converted file is ``{cache}/{stem}-{digest}.stl``, where ``digest`` is the SHA-256 of the source bytes (an
 edited mesh gets a new file) and ``cache`` is :data:`CACHE_ENV` if set, else
-``$XDG_CACHE_HOME/rmp-centroids/meshes`` (``~/.cache/rmp-centroids/meshes``). The installed package is never
+``meshes`` in the cache folder of the fitted spheres (``$RMP_CENTROIDS_CACHE``, else
+``$XDG_CACHE_HOME/rmp-centroids``, else ``~/.cache/rmp-centroids``). The installed package is never
 written to. Files are written atomically (a temporary file renamed into place), so concurrent loads are safe.
 """
 
@@ -39,6 +40,8 @@ def cache_dir() -> Path:
     override = os.environ.get(CACHE_ENV)
     if override:
         return Path(override)
+    if os.environ.get("RMP_CENTROIDS_CACHE"):
+        return Path(os.environ["RMP_CENTROIDS_CACHE"]) / "meshes"
     base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
     return Path(base) / "rmp-centroids" / "meshes"
 

@@ -1,7 +1,10 @@
 """Checks of a parsed scenario that need the robot, the resolvers and the leaves.
 
-- ``robot`` is a registered robot; ``resolver`` a registered resolver; ``leaves`` keys are leaf names;
+- ``robot`` is a registered robot or a URDF that loads (with its SRDF and Lula files); ``resolver`` a
+  registered resolver; ``leaves`` keys are leaf names;
 - ``start`` has one value per joint, each within the joint's limits;
+- every mesh and point-cloud file can be read (missing, empty, no faces, non-finite points, unknown extension
+  are errors of ``obstacles[i].file``);
 - every target is within the reach estimate of :mod:`scenarios.reach` (farther from the shoulder than the
   summed link lengths is an error) and outside every static obstacle;
 - if any target asks for an orientation, the first one does (later targets without one keep it);
@@ -16,8 +19,9 @@ import numpy as np
 
 import robots
 from scenarios.errors import ScenarioError
-from scenarios.obstacles import build_primitive, point_distance
+from scenarios.obstacles import build_obstacle, point_distance
 from scenarios.reach import reach_estimate
+from scenarios.robot_source import label, load_robot
 from scenarios.schema import Scenario
 
 
@@ -80,13 +84,17 @@ def problems(scenario: Scenario, *, resolver: str | None = None) -> list[tuple[s
     if any(t.has_orientation for t in scenario.targets) and not scenario.targets[0].has_orientation:
         found.append(("targets[0]", "the first target needs an orientation when a later one has one"))
     try:
-        robot = robots.load(scenario.robot)
+        robot = load_robot(scenario.robot)
     except robots.UnknownRobot:
         valid = robots.names()
-        found.append(("robot", _unknown("robot", scenario.robot, valid)))
+        found.append(("robot", _unknown("robot", scenario.robot, valid) + "; or a URDF file"))
+        return found
+    except robots.RobotError as error:
+        found.append(("robot", str(error)))
         return found
     found += _start_problems(scenario, robot)
-    found += _target_problems(scenario)
+    files = _file_problems(scenario)
+    found += files or _target_problems(scenario, robot)
     if not found:
         found += _build_problems(scenario, resolver_name)
     return found
@@ -118,9 +126,12 @@ def _start_problems(scenario: Scenario, robot) -> list[tuple[str, str]]:
     return found
 
 
-def _target_problems(scenario: Scenario) -> list[tuple[str, str]]:
-    shoulder, reach = reach_estimate(scenario.robot)
-    static = [(i, build_primitive(spec)) for i, spec in enumerate(scenario.obstacles) if spec.motion is None]
+def _target_problems(scenario: Scenario, robot) -> list[tuple[str, str]]:
+    shoulder, reach = reach_estimate(robot)
+    folder = scenario.source_dir or "."
+    static = [
+        (i, build_obstacle(spec, folder)) for i, spec in enumerate(scenario.obstacles) if spec.motion is None
+    ]
     found = []
     for i, target in enumerate(scenario.targets):
         p = np.asarray(target.position, dtype=float)
@@ -129,13 +140,28 @@ def _target_problems(scenario: Scenario) -> list[tuple[str, str]]:
             found.append(
                 (
                     f"targets[{i}].position",
-                    f"out of reach: {distance:.3f} m from the shoulder of {scenario.robot}, "
+                    f"out of reach: {distance:.3f} m from the shoulder of {label(scenario.robot)}, "
                     f"which reaches at most {reach:.3f} m",
                 )
             )
         for j, primitive in static:
             if point_distance(primitive, p) < 0.0:
                 found.append((f"targets[{i}].position", f"inside obstacles[{j}]"))
+    return found
+
+
+def _file_problems(scenario: Scenario) -> list[tuple[str, str]]:
+    """Read every mesh and point-cloud file once; a file that cannot be used is a problem of its field."""
+    from rmp.errors import GeometryFileError
+
+    found = []
+    for i, spec in enumerate(scenario.obstacles):
+        if getattr(spec, "file", None) is None:
+            continue
+        try:
+            build_obstacle(spec, scenario.source_dir or ".")
+        except GeometryFileError as error:
+            found.append((f"obstacles[{i}].file", f"{spec.type} file {error.path}: {error.reason}"))
     return found
 
 
