@@ -19,6 +19,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
 from robots.robot import Robot, Spheres
 from robots.sphere_fit import FitParameters, fit_robot
