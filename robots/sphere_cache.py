@@ -19,6 +19,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
 from robots.robot import Robot, Spheres
 from robots.sphere_fit import FitParameters, fit_robot
@@ -86,7 +87,7 @@ def _read(robot: Robot, file: Path, key: str) -> Spheres | None:
             return None
         return Spheres(
             frames,
-            np.array([model.getFrameId(f) for f in frames], dtype=int),
+            np.array([model.getFrameId(f, pin.BODY) for f in frames], dtype=int),
             np.array([row["center"] for row in rows], dtype=float).reshape(-1, 3),
             np.array([row["radius"] for row in rows], dtype=float),
         )

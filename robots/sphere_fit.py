@@ -29,6 +29,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 from scipy.optimize import minimize
 from scipy.spatial import ConvexHull, QhullError
 from scipy.spatial.distance import cdist
@@ -245,7 +246,7 @@ def fit_robot(robot: Robot, parameters: FitParameters = FitParameters()) -> Sphe
     model = robot.model
     return Spheres(
         tuple(frames),
-        np.array([model.getFrameId(f) for f in frames], dtype=int),
+        np.array([model.getFrameId(f, pin.BODY) for f in frames], dtype=int),
         np.vstack(centers).reshape(-1, 3) if centers else np.zeros((0, 3)),
         np.concatenate(radii) if radii else np.zeros(0),
     )

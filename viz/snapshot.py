@@ -34,6 +34,9 @@ CAMERA_ELEVATION_DEG = -22.0
 HEADLIGHT_AMBIENT = (0.3, 0.3, 0.3)
 HEADLIGHT_DIFFUSE = (0.5, 0.5, 0.5)
 TARGET_RADIUS_M = 0.02
+#: Arm length [m] the camera is framed for; a shorter arm gets the look-at point, distance and target balls
+#: scaled by ``length / CAMERA_REFERENCE_LENGTH_M`` (:func:`camera_scale`).
+CAMERA_REFERENCE_LENGTH_M = 1.0
 TARGET_RGBA = (0.1, 0.75, 0.25, 1.0)
 SPHERE_RGBA = (0.2, 0.5, 0.95, 0.3)
 """Colour of the control spheres drawn with ``spheres=True``."""
@@ -71,6 +74,19 @@ def _gl_context(width: int, height: int):
         except Exception as error:  # noqa: BLE001 - any backend failure means "try the next one"
             errors.append(f"{name}: {type(error).__name__}: {error}")
     raise _NoContextError("; ".join(errors), retry_in_child=skipped)
+
+
+def camera_scale(robot) -> float:
+    """Return ``min(1, L / CAMERA_REFERENCE_LENGTH_M)``, ``L`` [m] the arm's length.
+
+    ``L`` is the sum of the joint offsets along the chain and the tool frame's offset, a size that does not
+    depend on the configuration (1.4 m for the Panda, 0.5 m for the SO-ARM100).
+    """
+    model = robot.model
+    tool = model.frames[model.getFrameId(robot.ee_frame)].placement.translation
+    offsets = [model.jointPlacements[j].translation for j in range(1, model.njoints)]
+    length = float(np.sum(np.linalg.norm([*offsets, tool], axis=1)))
+    return min(1.0, length / CAMERA_REFERENCE_LENGTH_M)
 
 
 def render_array(
@@ -131,15 +147,16 @@ def render_array(
     try:
         camera = mujoco.MjvCamera()
         camera.type = mujoco.mjtCamera.mjCAMERA_FREE
-        camera.lookat[:] = CAMERA_LOOKAT_M
-        camera.distance = CAMERA_DISTANCE_M
+        scale = camera_scale(robot)
+        camera.lookat[:] = scale * np.asarray(CAMERA_LOOKAT_M)
+        camera.distance = scale * CAMERA_DISTANCE_M
         camera.azimuth = float(azimuth_deg)
         camera.elevation = CAMERA_ELEVATION_DEG
         scene = mujoco.MjvScene(model, maxgeom=10000 + MAX_DRAWN_POINTS)
         mujoco.mjv_updateScene(
             model, data, mujoco.MjvOption(), None, camera, mujoco.mjtCatBit.mjCAT_ALL, scene
         )
-        balls = [(np.asarray(p, dtype=float), TARGET_RADIUS_M, TARGET_RGBA) for p in targets]
+        balls = [(np.asarray(p, dtype=float), scale * TARGET_RADIUS_M, TARGET_RGBA) for p in targets]
         if spheres:
             balls += [(c, float(r), SPHERE_RGBA) for c, r in zip(*sphere_world(robot, q), strict=True)]
         for position, radius, rgba in balls:
