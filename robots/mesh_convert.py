@@ -36,14 +36,15 @@ class MeshError(RobotError, ValueError):
 
 
 def cache_dir() -> Path:
-    """Return the folder of converted meshes (:data:`CACHE_ENV`, else the user cache folder)."""
+    """Return the folder of converted meshes (:data:`CACHE_ENV`, else ``meshes/`` in the user cache folder).
+
+    The user cache folder is :func:`robots.sphere_cache.cache_dir` (``$RMP_CENTROIDS_CACHE``, else
+    ``$XDG_CACHE_HOME/rmp-centroids``, else ``~/.cache/rmp-centroids``).
+    """
+    from robots.sphere_cache import cache_dir as user_cache_dir
+
     override = os.environ.get(CACHE_ENV)
-    if override:
-        return Path(override)
-    if os.environ.get("RMP_CENTROIDS_CACHE"):
-        return Path(os.environ["RMP_CENTROIDS_CACHE"]) / "meshes"
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "rmp-centroids" / "meshes"
+    return Path(override) if override else user_cache_dir() / "meshes"
 
 
 def mujoco_readable(path: str | Path) -> bool:
