@@ -12,7 +12,7 @@ configuration. These lengths are laid out for arms whose tool reaches at least :
 from the base axis (:func:`horizontal_reach`); for a smaller arm every length of the generator (shell,
 distances, obstacle sizes and clearances) is multiplied by :func:`workspace_scale`, ``reach /
 REFERENCE_REACH_M``, so a 0.4 m arm gets the same kind of problem as the xArm7. The random draws do not
-depend on the scale.
+depend on the scale. A run lasts 4 s, times :func:`duration_scale` for an arm with slow joints.
 """
 
 from __future__ import annotations
@@ -31,6 +31,8 @@ GENERATORS: dict[str, Callable[..., list[Scenario]]] = {}
 REFERENCE_REACH_M = 0.75
 """Horizontal reach [m] for which the ``reach-avoid`` lengths are laid out (scale 1 at or above it)."""
 REACH_SAMPLES = 2000
+REFERENCE_JOINT_SPEED = 2.0
+"""Median joint velocity limit [rad/s] for which a ``reach-avoid`` run lasts 4 s (longer for slower arms)."""
 
 
 @functools.cache
@@ -49,6 +51,15 @@ def horizontal_reach(robot: str | RobotFile) -> float:
         pin.framesForwardKinematics(model.model, data, q)
         best = max(best, float(np.hypot(*data.oMf[frame_id].translation[:2])))
     return best
+
+
+def duration_scale(robot: str | RobotFile) -> float:
+    """Return the factor on the ``reach-avoid`` duration: ``max(1, 2 rad/s / median joint velocity limit)``.
+
+    An arm whose joints are slower than :data:`REFERENCE_JOINT_SPEED` (the Kinova Jaco's 0.63-0.84 rad/s, the
+    SO-ARM100's 1 rad/s) needs proportionally longer for the same motion; faster arms keep 4 s.
+    """
+    return max(1.0, REFERENCE_JOINT_SPEED / float(np.median(load_robot(robot).v_max)))
 
 
 def workspace_scale(robot: str | RobotFile) -> float:
@@ -195,7 +206,7 @@ def reach_avoid(n: int, seed: int = 0, robot: str | RobotFile = "panda") -> list
                     "robot": robot,
                     "targets": [{"position": target.round(4).tolist()}],
                     "obstacles": obstacles,
-                    "duration_s": 4.0,
+                    "duration_s": round(4.0 * duration_scale(robot), 2),
                     "seed": seed,
                     "tags": ["suite", "reach-avoid"],
                 }
