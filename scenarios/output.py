@@ -1,7 +1,6 @@
-"""Atomic file writes: a crash or Ctrl-C leaves either the previous file or the complete new one.
+"""Run outputs written atomically (JSON, ``.npz``): a crash or Ctrl-C leaves the previous file or the new one.
 
-Each writer writes to a temporary file in the destination folder, flushes and ``fsync``s it, then renames it
-over the destination with :func:`os.replace` (atomic on POSIX and Windows within one file system).
+Every writer goes through :func:`rmp.files.write_bytes` (re-exported here).
 """
 
 from __future__ import annotations
@@ -9,35 +8,11 @@ from __future__ import annotations
 import io
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-
-def _file_mode() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return 0o666 & ~mask
-
-
-def write_bytes(path: str | Path, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically; return the path."""
-    path = Path(path)
-    handle, temp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        os.chmod(temp, _file_mode())  # mkstemp creates 0600; give the file the usual permissions
-        with os.fdopen(handle, "wb") as file:
-            file.write(data)
-            file.flush()
-            os.fsync(file.fileno())
-        os.replace(temp, path)
-    except BaseException:
-        if os.path.exists(temp):
-            os.unlink(temp)
-        raise
-    return path
+from rmp.files import write_bytes
 
 
 def jsonable(value):

@@ -277,21 +277,17 @@ def render_png(
 
 
 def write_png(pixels: np.ndarray, path: Path) -> None:
-    """Write RGB ``pixels`` as a PNG at ``path``, atomically."""
+    """Write RGB ``pixels`` as a PNG at ``path``, atomically (:func:`rmp.files.write_bytes`)."""
+    import io
+
     from PIL import Image
 
+    from rmp.files import write_bytes
+
     path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(handle, "wb") as file:
-            Image.fromarray(pixels).save(file, format="PNG", optimize=True)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(temp, 0o666 & ~umask)
-        os.replace(temp, path)
-    except BaseException:
-        Path(temp).unlink(missing_ok=True)
-        raise
+    buffer = io.BytesIO()
+    Image.fromarray(pixels).save(buffer, format="PNG", optimize=True)
+    write_bytes(path, buffer.getvalue())
 
 
 def _render_in_child(source, q, obstacles, path, width, height, targets, error) -> None:

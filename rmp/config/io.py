@@ -231,20 +231,6 @@ def dumps(config: RmpConfig, header: str = "") -> str:
 
 def dump(config: RmpConfig, path: str | Path, header: str = "") -> Path:
     """Write ``config`` (see :func:`dumps`) to ``path`` atomically; return the path."""
-    import os
-    import tempfile
+    from rmp.files import write_bytes
 
-    path = Path(path)
-    handle, temp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as file:
-            file.write(dumps(config, header))
-            file.flush()
-            os.fsync(file.fileno())
-        os.chmod(temp, 0o644)
-        os.replace(temp, path)
-    except BaseException:
-        if os.path.exists(temp):
-            os.unlink(temp)
-        raise
-    return path
+    return write_bytes(path, dumps(config, header).encode("utf-8"))
