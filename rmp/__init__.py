@@ -12,6 +12,7 @@ Damping(...)
 
 from rmp import centroids, distributions, errors, leaves, maps
 from rmp.algebra import Pullback, Rmp, pullback, regularized_solve
+from rmp.controller import Command, Controller
 from rmp.flow import Flow, FlowReport
 from rmp.geometry.primitives import Box, Capsule, Plane, Primitive, Sphere
 from rmp.kinematics import Kinematics
@@ -21,7 +22,9 @@ __all__ = [
     "RESOLVERS",
     "Box",
     "Capsule",
+    "Command",
     "Constrained",
+    "Controller",
     "Deterministic",
     "Flow",
     "FlowReport",

@@ -81,8 +81,8 @@ def summarize(
         "collisions": collisions,
         "joint_limit_violations": limit_violations(series["q"], robot.q_min, robot.q_max),
         "max_velocity_ratio": ratio,
-        "control_step_us_median": float(np.median(step_us)) if step_us.size else None,
-        "control_step_us_p99": float(np.percentile(step_us, 99)) if step_us.size else None,
+        "control_step_us_median": float(np.nanmedian(step_us)) if np.isfinite(step_us).any() else None,
+        "control_step_us_p99": float(np.nanpercentile(step_us, 99)) if np.isfinite(step_us).any() else None,
         "real_time_factor": float(sim_s / wall_s) if wall_s > 0 else None,
     }
     assert tuple(metrics) == METRIC_KEYS

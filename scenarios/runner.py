@@ -3,14 +3,20 @@
 Every control period ``dt`` (``control_dt_s``):
 
 1. moving obstacles are placed at their pose at time ``t`` in MuJoCo, and the collision leaf gets the same
-   primitives (with their velocities);
-2. the flow computes ``qdd = flow.step(q, v)`` (timed);
-3. the simulator realizes ``qdd`` exactly over the period (``physics_dt_s`` substeps);
+   primitives (with their velocities, unless the scenario's faults make it ``blind``);
+2. the measured state, after the scenario's faults (:mod:`scenarios.faults`: latency, noise), goes to the
+   :class:`rmp.Controller`, which steps the flow and returns ``cmd`` (timed); a dropped tick skips this and
+   the drive holds the last command;
+3. the simulator (:mod:`scenarios.actuation`) realizes ``cmd.qdd`` exactly (``actuation = "torque"``) or its
+   servos track ``cmd.q, cmd.v`` (``"position"``) over the period (``physics_dt_s`` substeps);
 4. at the new state the tool pose is compared with the active target (position and, if asked, orientation),
    and MuJoCo's robot-obstacle contacts are read (penetration = collision).
 
-The loop ends at ``duration_s`` or as soon as the last target is reached and held. Ctrl-C stops it cleanly:
-:func:`run_scenario` returns what ran, with ``interrupted=True``.
+Settling: the last target is done once it has stayed within tolerance for ``max(hold_s of the target,
+scenario hold_s)`` (default 0.2 s) without interruption; leaving the tolerance restarts the hold. The loop
+ends then or at ``duration_s``; ``time_to_target_s`` is still the first arrival and
+``final_position_error_m`` the error at the end. Ctrl-C stops it cleanly: :func:`run_scenario` returns what
+ran, with ``interrupted=True``.
 
 Before the loop, one step of a throwaway copy of the flow compiles the core's kernels if this is their first
 use (see :mod:`rmp.kernels`), so that compilation never counts in the step times or the real-time factor.
@@ -136,6 +142,7 @@ def run_scenario(
     duration: float | None = None,
     observers: Sequence = (),
     setup: Setup | None = None,
+    actuation: str | None = None,
 ) -> RunResult:
     """Simulate ``scenario`` and return its metrics and time series.
 
@@ -147,13 +154,18 @@ def run_scenario(
         observers: :class:`scenarios.observer.RunObserver` objects; ``close()`` is always called. An observer
             whose ``update`` raises is reported once on stderr and dropped.
         setup: a prebuilt :func:`scenarios.build.build_flow` result (otherwise built here).
+        actuation: ``"torque"`` or ``"position"`` replacing the scenario's.
 
     Returns:
         The :class:`RunResult`; ``interrupted`` is set if Ctrl-C stopped the loop, ``error`` if the
-        controller or the simulator raised an :class:`~rmp.errors.RmpError`.
+        flow (the controller then brakes) or the simulator raised an :class:`~rmp.errors.RmpError`.
+        ``extra["statuses"]`` counts the controller's statuses and the dropped ticks.
 
     """
-    from scenarios.sim import Simulator, control_steps
+    from rmp.controller import Controller
+    from scenarios.actuation import apply, make_simulator
+    from scenarios.faults import FaultInjector
+    from scenarios.sim import control_steps
 
     seed = scenario.seed if seed is None else int(seed)
     setup = setup or build_flow(scenario, resolver=resolver, seed=seed)
@@ -161,19 +173,27 @@ def run_scenario(
     np.random.seed(seed)
     robot, flow, goals = setup.robot, setup.flow, setup.goals
     duration_s = scenario.duration_s if duration is None else float(duration)
-    sim = Simulator(
+    sim = make_simulator(
+        actuation or scenario.actuation,
         robot,
         setup.obstacles,
         moving=sorted(setup.motions),
         physics_dt=scenario.physics_dt_s,
         control_dt=scenario.control_dt_s,
+        q0=setup.q0,
     )
     sim.reset(setup.q0)
     dt = sim.control_dt
+    controller = Controller(flow, dt)
+    controller.reset(setup.q0)
+    faults = scenario.faults
+    injector = FaultInjector(faults, seed)
     steps = control_steps(duration_s, dt)
     obstacles = list(setup.obstacles)
     record = _Recorder(steps, robot.nq, robot.nv, len(obstacles))
-    tracker = GoalTracker([g.hold_s for g in goals])
+    holds = [g.hold_s for g in goals]
+    holds[-1] = max(holds[-1], scenario.hold_s)
+    tracker = GoalTracker(holds)
     tol_p, tol_o = scenario.tolerance.position_m, scenario.tolerance.orientation_rad
     asks_orientation = any(g.has_orientation for g in goals)
     setup.set_goal(0)
@@ -184,23 +204,33 @@ def run_scenario(
     dominant, next_dominant = None, 0.0
     position_error = orientation_error = 0.0
     position, rotation = sim.ee_pose()
+    command, statuses = None, dict.fromkeys(("ok", "stale", "invalid", "braking", "dropped"), 0)
     wall_start = time.perf_counter()
     try:
         for k in range(steps):
             t = k * dt
             if setup.motions:
                 for i, motion in setup.motions.items():
-                    obstacles[i] = obstacles[i].moved(motion.position(t), motion.velocity(t))
+                    velocity = np.zeros(3) if faults.blind else motion.velocity(t)
+                    obstacles[i] = obstacles[i].moved(motion.position(t), velocity)
                     sim.set_obstacle(i, obstacles[i])
                 setup.collision_leaf.update(obstacles)
                 if setup.detour_leaf is not None:
                     setup.detour_leaf.update(obstacles)
-            q, v = sim.q, sim.v
-            start = time.perf_counter_ns()
-            qdd = flow.step(q, v)
-            step_us = (time.perf_counter_ns() - start) * 1e-3
+            q_m, v_m, t_m = injector.measure(sim.q, sim.v, sim.t)
+            if command is not None and injector.drop():
+                statuses["dropped"] += 1
+                step_us = np.nan
+            else:
+                start = time.perf_counter_ns()
+                command = controller.update(q_m, v_m, t_m)
+                step_us = (time.perf_counter_ns() - start) * 1e-3
+                statuses[command.status] += 1
+                if error is None and controller.error is not None:
+                    error = controller.error
             clearance = setup.collision_leaf.last_min_distance if setup.collision_leaf is not None else np.inf
-            sim.step(qdd)
+            apply(sim, command)
+            qdd = command.qdd
             position, rotation = sim.ee_pose()
             goal = goals[min(tracker.active, len(goals) - 1)]
             position_error = float(np.linalg.norm(position - goal.position))
@@ -271,5 +301,10 @@ def run_scenario(
         seed=seed,
         interrupted=interrupted,
         error=error,
-        extra={"q0": setup.q0.copy(), "targets_done": min(tracker.active, len(goals))},
+        extra={
+            "q0": setup.q0.copy(),
+            "targets_done": min(tracker.active, len(goals)),
+            "statuses": statuses,
+            "actuation": actuation or scenario.actuation,
+        },
     )

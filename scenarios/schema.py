@@ -13,6 +13,14 @@ A scenario is a TOML file::
     seed = 0
     expect = "success"               # or "stall" (a trap the deterministic resolver cannot solve)
     tags = ["reach"]
+    actuation = "torque"             # or "position": servos track the controller (scenarios.actuation)
+    hold_s = 0.2                     # the run ends once the last target has held this long [s]
+
+    [faults]                         # optional injected faults (scenarios.faults), all off by default
+    noise_rad = 0.002                # joint position noise [rad]; noise_radps for velocities [rad/s]
+    latency_ticks = 2                # the controller sees the state of 2 ticks ago
+    drop = 0.1                       # share of dropped control ticks (the last command is held)
+    blind = true                     # the flow gets obstacle positions only, no velocities
 
     [resolver_params]                # keyword arguments of the resolver
     [leaves.target_rmp]              # per-leaf parameter overrides, production RMPflow names
@@ -54,6 +62,7 @@ import pydantic
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
 from scenarios.errors import ScenarioError
+from scenarios.faults import Faults
 
 Vec3 = tuple[float, float, float]
 
@@ -221,6 +230,9 @@ class Scenario(_Model):
     seed: Annotated[int, Field(ge=0)] = 0
     expect: Literal["success", "stall"] = "success"
     tags: list[str] = Field(default_factory=list)
+    actuation: Literal["torque", "position"] = "torque"
+    hold_s: NonNegative = 0.2
+    faults: Faults = Field(default_factory=Faults)
 
     @model_validator(mode="after")
     def _periods(self) -> Scenario:
