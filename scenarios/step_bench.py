@@ -7,7 +7,7 @@ Cases:
   (N = 5 is the headline case; the obstacle sweep gives the cost per added obstacle);
 - ``wasserstein_S``: ``reach_avoid`` with 5 obstacles where S leaves are stochastic (exploration noise on the
   tool target, a second target on the wrist, a tool-axis target and the posture), resolved by
-  :class:`rmp.Wasserstein` with K samples (the ``obstacles`` column of those rows holds K).
+  :class:`rmp.Wasserstein` with K samples (the ``samples`` key of those rows holds K, ``obstacles`` is 5).
 
 States are drawn once (seeded) around the home pose, and each timed call steps through them, so caches see
 realistic variation. Times are per call, from ``time.perf_counter_ns``, after a warm-up.
@@ -38,10 +38,17 @@ class BenchRow:
     obstacles: int
     median_us: float
     p90_us: float
+    samples: int | None = None
 
     def as_dict(self) -> dict:
-        """The row as a JSON-ready dict (keys ``case, resolver, obstacles, median_us, p90_us``)."""
-        return asdict(self)
+        """The row as a JSON-ready dict (keys ``case, resolver, obstacles, median_us, p90_us``).
+
+        Rows of the Wasserstein resolver also have ``samples``, its support points per leaf.
+        """
+        row = asdict(self)
+        if row["samples"] is None:
+            del row["samples"]
+        return row
 
 
 def bench_obstacles(count: int, seed: int = 0) -> list[rmp.Sphere]:
@@ -128,4 +135,4 @@ def run(calls: int = 2000, resolvers: Iterable[str] = tuple(RESOLVER_FACTORIES),
             stats = time_calls(
                 lambda i, f=flow: f.step(qs[i % n], vs[i % n]), max(calls // 10, 50), warmup=20
             )
-            yield BenchRow(f"wasserstein_{stochastic}", "wasserstein", samples, *stats)
+            yield BenchRow(f"wasserstein_{stochastic}", "wasserstein", 5, *stats, samples=samples)

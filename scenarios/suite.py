@@ -8,7 +8,8 @@ larger suite are the same.
 self-collision), drawn within the joint limits shrunk by 10 % and kept if it lies in a comfortable workspace
 shell at least 0.35 m from the start tool position; one to three spheres or boxes sit near the straight
 segment from the start tool position to the target, each clear of the target and of the robot at its start
-configuration.
+configuration. With ``obstacle_speed_mps > 0`` every obstacle also moves
+(:func:`scenarios.moving.add_motion`): it sweeps back and forth across the path at up to that speed.
 """
 
 from __future__ import annotations
@@ -16,7 +17,6 @@ from __future__ import annotations
 import functools
 import multiprocessing
 import os
-import sys
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -49,8 +49,8 @@ class UnknownSuiteError(KeyError):
         return self.args[0]
 
 
-def generate(name: str, n: int, seed: int = 0, robot: str = "panda") -> list[Scenario]:
-    """Return the ``n`` scenarios of suite ``name`` for ``seed``.
+def generate(name: str, n: int, seed: int = 0, robot: str = "panda", **options) -> list[Scenario]:
+    """Return the ``n`` scenarios of suite ``name`` for ``seed`` (``options`` go to the generator).
 
     Raises:
         UnknownSuiteError: ``name`` is not in :data:`GENERATORS`.
@@ -58,7 +58,7 @@ def generate(name: str, n: int, seed: int = 0, robot: str = "panda") -> list[Sce
     """
     if name not in GENERATORS:
         raise UnknownSuiteError(name)
-    return GENERATORS[name](n, seed, robot)
+    return GENERATORS[name](n, seed, robot, **options)
 
 
 @functools.cache
@@ -136,8 +136,10 @@ def start_clearance(robot: str, obstacles) -> float:
 
 
 @generator("reach-avoid")
-def reach_avoid(n: int, seed: int = 0, robot: str = "panda") -> list[Scenario]:
-    """Random feasible reach/avoid scenarios (see the module docstring)."""
+def reach_avoid(
+    n: int, seed: int = 0, robot: str = "panda", obstacle_speed_mps: float = 0.0
+) -> list[Scenario]:
+    """Random feasible reach/avoid scenarios (module docstring); obstacles move at up to a speed [m/s]."""
     model = robots.load(robot)
     start, body_points, frame_id = _robot_geometry(robot)
     out = []
@@ -153,6 +155,10 @@ def reach_avoid(n: int, seed: int = 0, robot: str = "panda") -> list[Scenario]:
                 spec = _obstacle(rng, start, target, body_points, robot)
                 if spec is not None:
                     obstacles.append(spec)
+        if obstacle_speed_mps > 0.0:
+            from scenarios.moving import add_motion
+
+            obstacles = add_motion(obstacles, target, robot, obstacle_speed_mps, [seed, i])
         out.append(
             Scenario.model_validate(
                 {
@@ -198,13 +204,14 @@ def run_suite(
 ) -> list[dict]:
     """Run every scenario in parallel over ``workers`` processes (default: all cores); return their metrics.
 
-    Results come back in the order of ``scenarios``. A tqdm progress bar goes to stderr when ``progress``.
+    Results come back in the order of ``scenarios``. Progress goes to stderr when ``progress``
+    (:func:`scenarios.log_progress.progress_bar`: a bar on a terminal, a line per 10 s in a log).
     """
-    from tqdm import tqdm
+    from scenarios.log_progress import progress_bar
 
     jobs = [(scenario, resolver) for scenario in scenarios]
     workers = max(1, min(workers or os.cpu_count() or 1, len(jobs) or 1))
-    bar = tqdm(total=len(jobs), file=sys.stderr, disable=not progress, desc="scenarios", unit="run")
+    bar = progress_bar(len(jobs), "scenarios", enabled=progress)
     results: list[dict | None] = [None] * len(jobs)
     try:
         if workers == 1:
@@ -230,7 +237,11 @@ def _indexed(item):
 
 
 def aggregate(rows: Sequence[dict]) -> dict:
-    """Suite numbers: success rate, collision rate, median time to target, minimum clearance, median step."""
+    """Suite numbers: success and collision rates, median time to target, minimum clearance, median step.
+
+    Also the safety numbers: ``collisions`` (contact episodes, all runs), ``joint_limit_violations`` (control
+    steps outside the limits, all runs) and ``max_velocity_ratio`` (``max |v_i| / v_max_i`` over all runs).
+    """
     n = len(rows)
     times = [r["time_to_target_s"] for r in rows if r["success"] and r["time_to_target_s"] is not None]
     clearances = [r["min_clearance_m"] for r in rows if r["min_clearance_m"] is not None]
@@ -242,6 +253,11 @@ def aggregate(rows: Sequence[dict]) -> dict:
         "median_time_to_target_s": float(np.median(times)) if times else None,
         "min_clearance_m": float(np.min(clearances)) if clearances else None,
         "median_control_step_us": float(np.median(steps)) if steps else None,
+        "collisions": int(sum(r.get("collisions", 0) for r in rows)),
+        "joint_limit_violations": int(sum(r.get("joint_limit_violations", 0) for r in rows)),
+        "max_velocity_ratio": max(
+            (r["max_velocity_ratio"] for r in rows if "max_velocity_ratio" in r), default=None
+        ),
     }
 
 

@@ -39,12 +39,13 @@ def run(args: argparse.Namespace) -> int:
         return 2
     rows = []
     if not args.json:
-        print(f"{'case':<14}{'resolver':<15}{'obstacles':>10}{'median us':>12}{'p90 us':>10}")
+        print(f"{'case':<14}{'resolver':<15}{'obstacles':>10}{'samples':>8}{'median us':>12}{'p90 us':>10}")
     for row in step_bench.run(calls=args.calls):
         rows.append(row)
         if not args.json:
             print(
-                f"{row.case:<14}{row.resolver:<15}{row.obstacles:>10}{row.median_us:>12.1f}{row.p90_us:>10.1f}",
+                f"{row.case:<14}{row.resolver:<15}{row.obstacles:>10}{row.samples or '-':>8}"
+                f"{row.median_us:>12.1f}{row.p90_us:>10.1f}",
                 flush=True,
             )
     if args.json:

@@ -35,14 +35,39 @@ def register(subparsers) -> None:
         help="run every method of scenarios.traps.METHODS (resolver and detour leaf) on the suite and print "
         "one row per method (ignores --resolver); meant for the traps suite",
     )
+    parser.add_argument(
+        "--actuation",
+        choices=("torque", "position"),
+        help="drive every arm by exact torques (default) or position servos tracking the controller",
+    )
+    parser.add_argument(
+        "--faults",
+        metavar="LIST",
+        help="inject faults in every run, e.g. noise=0.002,latency=2,drop=0.1,blind ('default' is that list)",
+    )
+    parser.add_argument(
+        "--obstacle-speed",
+        type=float,
+        default=0.0,
+        metavar="MPS",
+        help="reach-avoid: every obstacle sweeps across the path at up to MPS m/s (default 0: static)",
+    )
+    parser.add_argument(
+        "--sweep-fault",
+        metavar="NAME",
+        help="bisect the documented levels of one fault (noise, latency, drop, speed, blind) for the first "
+        "at which success or safety breaks; prints each level tried",
+    )
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Generate, run and report; 0 when the suite ran, 2 on bad input."""
     import robots
+    from scenarios.faults import FaultError, parse_faults
     from scenarios.output import jsonable
     from scenarios.suite import UnknownSuiteError, aggregate, generate, run_suite
+    from scenarios.sweep import LEVELS, with_conditions
     from scenarios.validate import resolver_names
 
     problems = []
@@ -58,8 +83,23 @@ def run(args: argparse.Namespace) -> int:
         )
     if args.robot not in robots.names():
         problems.append(f"--robot: unknown robot {args.robot!r}; valid: {', '.join(robots.names())}")
+    faults = None
+    if args.faults is not None:
+        try:
+            faults = parse_faults(args.faults)
+        except FaultError as error:
+            problems.append(f"--faults: {error}")
+    if not (args.obstacle_speed >= 0.0 and args.obstacle_speed <= 10.0):
+        problems.append(f"--obstacle-speed: must be in [0, 10] m/s (got {args.obstacle_speed})")
+    options = {"obstacle_speed_mps": args.obstacle_speed} if args.obstacle_speed else {}
+    if args.sweep_fault is not None and args.sweep_fault not in LEVELS:
+        problems.append(f"--sweep-fault: unknown fault {args.sweep_fault!r}; valid: {', '.join(LEVELS)}")
+    if (options or args.sweep_fault in ("speed", "blind")) and args.name != "reach-avoid":
+        problems.append(
+            "--obstacle-speed and --sweep-fault speed/blind: only the reach-avoid suite moves obstacles"
+        )
     try:
-        scenarios = generate(args.name, args.n, args.seed, args.robot) if not problems else []
+        scenarios = generate(args.name, args.n, args.seed, args.robot, **options) if not problems else []
     except UnknownSuiteError as error:
         problems.append(str(error))
     if problems:
@@ -68,11 +108,20 @@ def run(args: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
     if args.compare:
         return _compare(args, scenarios)
-    rows = run_suite(scenarios, resolver=args.resolver, workers=args.workers)
+    if args.sweep_fault is not None:
+        from scenarios.commands.bench_sweep import sweep
+
+        return sweep(args, scenarios, faults)
+    scenarios = with_conditions(scenarios, faults=faults, actuation=args.actuation)
+    rows = run_suite(scenarios, resolver=args.resolver, workers=args.workers, progress=True)
     numbers = {
         "suite": args.name,
         "seed": args.seed,
+        "robot": args.robot,
         "resolver": args.resolver or "deterministic",
+        "actuation": args.actuation or "torque",
+        "faults": faults.label() if faults is not None else "none",
+        "obstacle_speed_mps": args.obstacle_speed,
         **aggregate(rows),
     }
     if args.json:
@@ -82,9 +131,16 @@ def run(args: argparse.Namespace) -> int:
     def fmt(value, unit="", scale=1.0, digits=3):
         return "n/a" if value is None else f"{value * scale:.{digits}f}{unit}"
 
-    print(f"suite {args.name} (seed {args.seed}, {numbers['resolver']}, {numbers['runs']} runs)")
+    print(
+        f"suite {args.name} (seed {args.seed}, {args.robot}, {numbers['resolver']}, {numbers['runs']} runs, "
+        f"{numbers['actuation']} actuation, faults {numbers['faults']}, "
+        f"obstacles at {args.obstacle_speed:g} m/s)"
+    )
     print(f"  success rate            {fmt(numbers['success_rate'], ' %', 100, 1)}")
     print(f"  collision rate          {fmt(numbers['collision_rate'], ' %', 100, 1)}")
+    print(f"  collisions              {numbers['collisions']}")
+    print(f"  joint-limit violations  {numbers['joint_limit_violations']}")
+    print(f"  max velocity ratio      {fmt(numbers['max_velocity_ratio'])}")
     print(f"  median time to target   {fmt(numbers['median_time_to_target_s'], ' s')}")
     print(f"  min clearance           {fmt(numbers['min_clearance_m'], ' mm', 1000, 1)}")
     print(f"  median control step     {fmt(numbers['median_control_step_us'], ' us', 1, 0)}")

@@ -11,14 +11,17 @@ from scenarios.step_bench import OBSTACLE_COUNTS, SAMPLE_COUNTS, STOCHASTIC_COUN
 def test_bench_step_json_lists_every_case(capsys):
     assert main(["bench", "step", "--calls", "10", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
-    assert all(set(row) == {"case", "resolver", "obstacles", "median_us", "p90_us"} for row in rows)
+    base = {"case", "resolver", "obstacles", "median_us", "p90_us"}
+    for row in rows:  # the Wasserstein rows name their sample count in a key of its own
+        assert set(row) == (base | {"samples"} if row["resolver"] == "wasserstein" else base), row
     assert all(row["median_us"] > 0 and row["p90_us"] >= row["median_us"] for row in rows)
     cases = {(row["case"], row["resolver"], row["obstacles"]) for row in rows}
     assert ("kinematics", "-", 0) in cases
     for resolver in ("deterministic", "constrained"):
         assert ("reach", resolver, 0) in cases
         assert {("reach_avoid", resolver, n) for n in OBSTACLE_COUNTS} <= cases
-    assert {(f"wasserstein_{s}", "wasserstein", k) for s in STOCHASTIC_COUNTS for k in SAMPLE_COUNTS} <= cases
+    stochastic = {(row["case"], row["obstacles"], row["samples"]) for row in rows if "samples" in row}
+    assert {(f"wasserstein_{s}", 5, k) for s in STOCHASTIC_COUNTS for k in SAMPLE_COUNTS} == stochastic
 
 
 def test_bench_step_rejects_too_few_calls(capsys):
