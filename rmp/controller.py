@@ -4,26 +4,29 @@
 ``t_r`` of the last tick, with the acceleration ``a_r`` it commanded then. One call
 ``cmd = controller.update(q_m, v_m, t)`` does:
 
-1. **Check the measurement.** ``q_m`` (nq,) and ``v_m`` (nv,) must be finite and of the right shape, ``t``
-   finite. If not: an ``"invalid"`` braking command (below). A sample whose ``t`` does not advance beyond the
-   last one is old: the controller's clock then advances by one period ``dt`` per call, the sample's age is
-   ``now - t_sample``, and once it exceeds ``max_age_s`` the command is a ``"stale"`` brake.
+1. **Check the sample.** ``q_m`` (nq,) and ``v_m`` (nv,) must be finite and of the right shape, ``t`` (the
+   time the sample was taken) finite. If not: an ``"invalid"`` braking command (below). The controller's
+   clock is ``now`` when the driver passes it, else ``max(t_r + dt, t)`` (one period per call). The sample's
+   age is ``now - t_s`` with ``t_s`` the newest sample time seen; a sample whose ``t`` does not advance
+   carries no news, and once the age exceeds ``max_age_s`` the command is a ``"stale"`` brake.
 2. **Integrate the reference** from ``t_r`` to ``now`` with the acceleration it commanded, semi-implicit Euler
    (the integrator of :mod:`scenarios.sim`)::
 
        h = min(now - t_r, max_step_s),   v_r <- v_r + h a_r,   q_r <- q_r + h v_r.
 
    A late tick integrates over the real elapsed time, capped at ``max_step_s`` (default ``4 dt``).
-3. **Blend in the measurement** (only a fresh, valid one), a first-order filter of time constant
-   ``blend_s``::
+3. **Blend in the measurement** (only a fresh, valid one). The controller keeps the reference of the last
+   ``max_age_s`` (one row per tick), compares the sample with the reference *at the sample's time* ``t``,
+   and moves the current reference (and its stored past, so that no innovation is counted twice) by a
+   share ``beta`` of the difference, a first-order filter of time constant ``blend_s``::
 
-       beta = 1 - exp(-h / blend_s),   q_r <- q_r + beta (q_m - q_r),   v_r <- v_r + beta (v_m - v_r).
+       e = x_m - x_r(t),   beta = 1 - exp(-h / blend_s),   x_r <- x_r + beta e   for x = q, v.
 
-   No drift: the gap ``e = x_m - x_r`` shrinks by the factor ``1 - beta`` every tick, so the reference can
-   never wander away from the robot (with a constant tracking lag the gap settles at ``lag / beta``). No
-   jump: the reference moves by at most ``beta |e|`` per tick towards the measurement. ``blend_s = 0`` gives
-   ``beta = 1``: the flow sees the measured state itself, as in exact torque realization where the robot
-   *is* the reference (then the controller is exactly ``flow.step(q_m, v_m)``).
+   No drift: a gap between robot and reference shrinks by ``1 - beta`` per tick, so the reference can never
+   wander away from the robot. No jump: the reference moves by at most ``beta |e|`` per tick. Delay-free
+   comparison: a late sample (latency) is compared with where the reference was when it was taken, so a
+   constant latency causes no bias; an exact torque realization gives ``e = 0`` (the robot *is* the
+   reference) and noise is low-pass filtered. ``blend_s = 0`` (``beta = 1``) adopts the measurement.
 4. **Step the flow** at the reference, ``a = flow.step(q_r, v_r)``, and command the next tick's targets::
 
        v_cmd = v_r + dt a,   q_cmd = q_r + dt v_cmd,   qdd_cmd = a.
@@ -155,6 +158,11 @@ class Controller:
         self._a = np.zeros(robot.nv)
         self._t: float | None = None  # time of the reference
         self._t_sample: float | None = None  # time of the newest sample seen
+        rows = int(math.ceil(self.max_age_s / self.dt)) + 2
+        self._past_t = np.zeros(rows)
+        self._past_q = np.zeros((rows, robot.nq))
+        self._past_v = np.zeros((rows, robot.nv))
+        self._count = 0
         self._braking = False
         self.last: Command | None = None
         self.error: str | None = None
@@ -166,34 +174,44 @@ class Controller:
 
     # ------------------------------------------------------------------ the tick
 
-    def update(self, q_measured, v_measured, t: float) -> Command:
-        """One tick at the sample ``(q_measured, v_measured)`` taken at time ``t`` [s]; never raises."""
+    def update(self, q_measured, v_measured, t: float, now: float | None = None) -> Command:
+        """One tick at the sample ``(q_measured, v_measured)`` taken at ``t`` [s]; never raises.
+
+        Args:
+            q_measured: measured joint positions (nq,) [rad].
+            v_measured: measured joint velocities (nv,) [rad/s].
+            t: time the sample was taken [s].
+            now: the driver's clock at this tick [s], if it has one (module docstring, step 1).
+
+        """
         q_m, v_m, t_m = self._sample(q_measured, v_measured, t)
+        now = self._clock(t_m, now)
+        h = self._integrate(now)
         if t_m is None:
-            return self._brake("invalid", self._advance(None))
+            self._remember(now)
+            return self._brake("invalid", now)
         fresh = self._t_sample is None or t_m > self._t_sample
         if fresh:
             self._t_sample = t_m
-            now = t_m
-        else:
-            now = self._advance(None)
-        h = self._integrate(now)
-        if not fresh and now - self._t_sample > self.max_age_s:
-            return self._brake("stale", now, integrated=True)
+        if now - self._t_sample > self.max_age_s:
+            self._remember(now)
+            return self._brake("stale", now)
         if fresh:
             if not self._synced:
                 self._q[:], self._v[:] = q_m, v_m
+                self._count = 0
                 self._synced = True
             else:
-                self._blend(q_m, v_m, h)
+                self._blend(q_m, v_m, t_m, h)
+        self._remember(now)
         if self._braking:
-            return self._brake("braking", now, integrated=True)
+            return self._brake("braking", now)
         try:
             a = self.flow.step(self._q, self._v)
         except RmpError as failure:
             if self.error is None:
                 self.error = f"{type(failure).__name__}: {failure}"
-            return self._brake("invalid", now, integrated=True)
+            return self._brake("invalid", now)
         return self._command(a, now, "ok")
 
     def _sample(self, q, v, t):
@@ -211,9 +229,23 @@ class Controller:
             return None, None, None
         return q, v, t
 
-    def _advance(self, now: float | None) -> float:
-        """The controller's clock for a call without a fresh sample: one period after the last tick."""
-        return (self._t if self._t is not None else 0.0) + self.dt if now is None else now
+    def _clock(self, t: float | None, now) -> float:
+        """Return the tick time: the driver's ``now``, else one period after the last tick or the sample's."""
+        if now is not None:
+            try:
+                now = float(now)
+            except (TypeError, ValueError):
+                now = None
+            if now is not None and not math.isfinite(now):
+                now = None
+        last = self._t
+        if now is None:
+            now = (last + self.dt if last is not None else 0.0) if t is None else t
+            if last is not None:
+                now = max(now, last + self.dt)
+        elif t is not None:
+            now = max(now, t)  # a sample cannot come from the future
+        return now
 
     def _integrate(self, now: float) -> float:
         """Integrate the reference from its time to ``now`` (capped); return the step ``h`` [s]."""
@@ -226,14 +258,39 @@ class Controller:
         self._t = now
         return h
 
-    def _blend(self, q_m: np.ndarray, v_m: np.ndarray, h: float) -> None:
+    def _remember(self, now: float) -> None:
+        """Store the reference at ``now`` in the ring of the last ``max_age_s``."""
+        row = self._count % len(self._past_t)
+        self._past_t[row] = now
+        self._past_q[row] = self._q
+        self._past_v[row] = self._v
+        self._count += 1
+
+    def _past(self, t: float) -> int | None:
+        """Row of the stored reference at the latest tick not after ``t``, or ``None``."""
+        stored = min(self._count, len(self._past_t))
+        if not stored:
+            return None
+        times = self._past_t[:stored]
+        eligible = np.flatnonzero(times <= t + 1e-9 * self.dt)
+        if not eligible.size:
+            return None
+        return int(eligible[np.argmax(times[eligible])])
+
+    def _blend(self, q_m: np.ndarray, v_m: np.ndarray, t: float, h: float) -> None:
+        row = self._past(t)
+        q_then, v_then = (self._q, self._v) if row is None else (self._past_q[row], self._past_v[row])
         if self.blend_s == 0.0:
-            self._q[:], self._v[:] = q_m, v_m
-            return
-        beta = 1.0 - math.exp(-h / self.blend_s) if h > 0.0 else 0.0
+            beta = 1.0
+        else:
+            beta = 1.0 - math.exp(-h / self.blend_s) if h > 0.0 else 0.0
         if beta > 0.0:
-            self._q += beta * (q_m - self._q)
-            self._v += beta * (v_m - self._v)
+            dq, dv = beta * (q_m - q_then), beta * (v_m - v_then)
+            self._q += dq
+            self._v += dv
+            stored = min(self._count, len(self._past_t))
+            self._past_q[:stored] += dq
+            self._past_v[:stored] += dv
 
     def _command(self, a: np.ndarray, now: float, status: Status) -> Command:
         """Store ``a`` as the reference's acceleration and hand out the next tick's (clipped) targets."""
@@ -251,10 +308,8 @@ class Controller:
         self.last = command
         return command
 
-    def _brake(self, status: Status, now: float, integrated: bool = False) -> Command:
+    def _brake(self, status: Status, now: float) -> Command:
         """Stop the reference along its direction of motion within ``a_max`` and the joint limits."""
-        if not integrated:
-            self._integrate(now)
         self._braking = True
         dt = self.dt
         v = self._v

@@ -10,15 +10,17 @@ with velocity feedback, as on a position-controlled arm, tracking the :class:`rm
     tau_i = kp_i (q_ref_i - q_i) + kv_i (v_ref_i - v_i) + c_i(q, v),
 
 with ``c = qfrc_bias`` the gravity, Coriolis and centrifugal forces, which the drive compensates from its
-model as arm controllers do. In MuJoCo terms the actuator is affine: ``gain = kp``, ``bias = (0, -kp, -kv)``
+model as arm controllers do. Each joint also gets the reflected inertia of a geared drive, ``armature`` =
+:data:`ARMATURE_KGM2` (a rotor of about 1e-5 kg m^2 behind a 100:1 gear), which a position-controlled arm
+has and which keeps the light wrist joints from being thrown about by the heavy ones. In MuJoCo terms the actuator is affine: ``gain = kp``, ``bias = (0, -kp, -kv)``
 and ``ctrl = q_ref + (kv / kp) v_ref``; the model compensates ``c`` through ``qfrc_applied``. The gains
 give every joint the same closed-loop bandwidth, critically damped, scaled by its inertia at the start
-configuration (the diagonal of the joint-space inertia ``M(q0)``, floored at ``inertia_floor``)::
+configuration (the diagonal of the joint-space inertia ``M(q0)`` with the armature)::
 
     kp_i = m_i w^2,   kv_i = 2 zeta m_i w,   w = 2 pi f,   f = 10 Hz,   zeta = 1.
 
-On the Panda at home that is ``kp`` from 2.1e3 (joint 1) to 39 N m/rad (joint 7, at the floor), ``kv`` from
-67 to 1.3 N m s/rad. The servo's velocity feedback is integrated implicitly (MuJoCo's ``implicitfast``
+On the Panda at home that is ``kp`` from 2.5e3 (joint 1) to 4.2e2 N m/rad (joint 7), ``kv`` from 79 to
+13 N m s/rad. The servo's velocity feedback is integrated implicitly (MuJoCo's ``implicitfast``
 integrator), as a drive's inner loop would be, so even the light wrist joints are stable at 1 kHz.
 """
 
@@ -39,8 +41,8 @@ ACTUATIONS: tuple[str, ...] = ("torque", "position")
 #: servo bandwidth [Hz] and damping ratio of :class:`PositionSimulator`
 BANDWIDTH_HZ = 10.0
 DAMPING_RATIO = 1.0
-#: smallest inertia [kg m^2] the gains are scaled by (the distal joints of some arms are lighter)
-INERTIA_FLOOR = 0.01
+#: reflected drive inertia added to every joint [kg m^2]
+ARMATURE_KGM2 = 0.1
 
 
 def servo_gains(
@@ -48,7 +50,6 @@ def servo_gains(
     q0: np.ndarray,
     bandwidth_hz: float = BANDWIDTH_HZ,
     damping_ratio: float = DAMPING_RATIO,
-    inertia_floor: float = INERTIA_FLOOR,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Return ``(kp, kv)`` (nv,) [N m/rad, N m s/rad] of the servos at configuration ``q0`` (module docs)."""
     data = mujoco.MjData(model)
@@ -56,7 +57,7 @@ def servo_gains(
     mujoco.mj_forward(model, data)
     dense = np.zeros((model.nv, model.nv))
     mujoco.mj_fullM(model, data, dense)
-    inertia = np.maximum(np.diag(dense), inertia_floor)
+    inertia = np.diag(dense)
     w = 2.0 * math.pi * bandwidth_hz
     return inertia * w**2, 2.0 * damping_ratio * inertia * w
 
@@ -89,6 +90,7 @@ class PositionSimulator(Simulator):
         if not (math.isfinite(bandwidth_hz) and bandwidth_hz > 0 and math.isfinite(damping_ratio)):
             raise SimulationError(f"bandwidth_hz must be > 0, got {bandwidth_hz}")
         model = self.model
+        model.dof_armature[:] += ARMATURE_KGM2
         q0 = robot.home if q0 is None else np.asarray(q0, dtype=float)
         self.kp, self.kv = servo_gains(model, q0, bandwidth_hz, damping_ratio)
         model.opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST

@@ -223,7 +223,7 @@ def run_scenario(
                 step_us = np.nan
             else:
                 start = time.perf_counter_ns()
-                command = controller.update(q_m, v_m, t_m)
+                command = controller.update(q_m, v_m, t_m, now=sim.t)
                 step_us = (time.perf_counter_ns() - start) * 1e-3
                 statuses[command.status] += 1
                 if error is None and controller.error is not None:
