@@ -12,11 +12,11 @@ with velocity feedback, as on a position-controlled arm, tracking the :class:`rm
 with ``c = qfrc_bias`` the gravity, Coriolis and centrifugal forces, which the drive compensates from its
 model as arm controllers do. Each joint also gets the reflected inertia of a geared drive, ``armature`` =
 :data:`ARMATURE_KGM2` (a rotor of about 1e-5 kg m^2 behind a 100:1 gear), which a position-controlled arm
-has and which keeps the light wrist joints from being thrown about by the heavy ones. In MuJoCo terms the actuator is
-affine: ``gain = kp``, ``bias = (0, -kp, -kv)``
-and ``ctrl = q_ref + (kv / kp) v_ref``; the model compensates ``c`` through ``qfrc_applied``. The gains
-give every joint the same closed-loop bandwidth, critically damped, scaled by its inertia at the start
-configuration (the diagonal of the joint-space inertia ``M(q0)`` with the armature)::
+has and which keeps the light wrist joints from being thrown about by the heavy ones. In MuJoCo terms the
+actuator is affine: ``gain = kp``, ``bias = (0, -kp, -kv)`` and ``ctrl = q_ref + (kv / kp) v_ref``; the
+model compensates ``c`` through ``qfrc_applied``. The gains give every joint the same closed-loop
+bandwidth, critically damped, scaled by its inertia at the start configuration (the diagonal of the
+joint-space inertia ``M(q0)`` with the armature)::
 
     kp_i = m_i w^2,   kv_i = 2 zeta m_i w,   w = 2 pi f,   f = 10 Hz,   zeta = 1.
 
