@@ -187,23 +187,22 @@ class Controller:
         q_m, v_m, t_m = self._sample(q_measured, v_measured, t)
         now = self._clock(t_m, now)
         h = self._integrate(now)
+        self._remember(now)
         if t_m is None:
-            self._remember(now)
             return self._brake("invalid", now)
         fresh = self._t_sample is None or t_m > self._t_sample
         if fresh:
             self._t_sample = t_m
         if now - self._t_sample > self.max_age_s:
-            self._remember(now)
             return self._brake("stale", now)
         if fresh:
             if not self._synced:
                 self._q[:], self._v[:] = q_m, v_m
                 self._count = 0
+                self._remember(now)
                 self._synced = True
             else:
                 self._blend(q_m, v_m, t_m, h)
-        self._remember(now)
         if self._braking:
             return self._brake("braking", now)
         try:

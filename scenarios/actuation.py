@@ -18,11 +18,12 @@ model compensates ``c`` through ``qfrc_applied``. The gains give every joint the
 bandwidth, critically damped, scaled by its inertia at the start configuration (the diagonal of the
 joint-space inertia ``M(q0)`` with the armature)::
 
-    kp_i = m_i w^2,   kv_i = 2 zeta m_i w,   w = 2 pi f,   f = 10 Hz,   zeta = 1.
+    kp_i = m_i w^2,   kv_i = 2 zeta m_i w,   w = 2 pi f,   f = 20 Hz,   zeta = 1.
 
-On the Panda at home that is ``kp`` from 2.5e3 (joint 1) to 4.2e2 N m/rad (joint 7), ``kv`` from 79 to
-13 N m s/rad. The servo's velocity feedback is integrated implicitly (MuJoCo's ``implicitfast``
-integrator), as a drive's inner loop would be, so even the light wrist joints are stable at 1 kHz.
+On the Panda at home that is ``kp`` from 2.6e4 (joint 2) to 1.7e3 N m/rad (joint 7), ``kv`` from 416 to
+27 N m s/rad; on the UR5 ``kp`` from 4.3e4 to 1.9e3 N m/rad. The servo's velocity feedback is integrated
+implicitly (MuJoCo's ``implicitfast`` integrator), as a drive's inner loop would be, so even the light wrist
+joints are stable at 1 kHz.
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ Actuation = Literal["torque", "position"]
 ACTUATIONS: tuple[str, ...] = ("torque", "position")
 
 #: servo bandwidth [Hz] and damping ratio of :class:`PositionSimulator`
-BANDWIDTH_HZ = 10.0
+BANDWIDTH_HZ = 20.0
 DAMPING_RATIO = 1.0
 #: reflected drive inertia added to every joint [kg m^2]
 ARMATURE_KGM2 = 0.1
