@@ -117,7 +117,7 @@ def test_each_fault_on_a_small_seeded_suite(robot):
     # blind flow among moving obstacles: the moving suite is run with and without velocities
     seeing = run_suite_with(Faults(), robot, obstacle_speed_mps=0.3)
     blind = run_suite_with(Faults(blind=True), robot, obstacle_speed_mps=0.3)
-    assert all(r.series["obstacle_positions"].ptp(axis=0).max() > 0.05 for r in blind)  # they do move
+    assert all(np.ptp(r.series["obstacle_positions"], axis=0).max() > 0.05 for r in blind)  # they move
     assert any(not np.array_equal(a.series["q"], b.series["q"]) for a, b in zip(seeing, blind, strict=True))
     assert sum(r.metrics["collisions"] for r in seeing) <= sum(r.metrics["collisions"] for r in blind) + 1
 
