@@ -231,5 +231,6 @@ def test_bench_suite_sweep_fault_json(capsys):
     report = json.loads(capsys.readouterr().out)
     assert report["fault"] == "latency" and report["baseline"]["runs"] == 2
     assert report["levels"] and all("breaks" in row for row in report["levels"])
-    # latency beyond the controller's max age (50 ticks) keeps the arm at rest: the suite breaks by then
-    assert report["breaking_level"] is not None and report["breaking_level"] <= 50
+    # the controller compares late samples with its past, so latency up to its max age (50 ticks) is
+    # harmless; beyond it every sample is stale and the arm is braked: the suite breaks at the next level
+    assert report["breaking_level"] == 100
