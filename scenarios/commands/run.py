@@ -37,6 +37,11 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--duration", type=float, metavar="S", help="simulated duration [s] replacing the scenario's"
     )
+    parser.add_argument(
+        "--actuation",
+        choices=("torque", "position"),
+        help="replace the scenario's actuation: exact torques, or position servos tracking the controller",
+    )
     parser.add_argument("--json", action="store_true", help="print only the metrics as one JSON object")
     parser.add_argument("--out", metavar="DIR", help="write series.npz and summary.json (and plots) to DIR")
     parser.add_argument(
@@ -125,7 +130,12 @@ def run(args: argparse.Namespace) -> int:
     from scenarios.runner import run_scenario
 
     result = run_scenario(
-        scenario, seed=args.seed, duration=args.duration, observers=_observers(args), setup=setup
+        scenario,
+        seed=args.seed,
+        duration=args.duration,
+        observers=_observers(args),
+        setup=setup,
+        actuation=args.actuation,
     )
     out_dir = Path(args.out) if args.out else (Path("out") / scenario.name if args.plot else None)
     if out_dir is not None:

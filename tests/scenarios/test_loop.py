@@ -127,3 +127,15 @@ def test_every_builtin_scenario_succeeds_position_controlled(name):
     assert m["collisions"] == 0 and m["joint_limit_violations"] == 0, m
     assert m["max_velocity_ratio"] <= 1.0, m
     assert result.extra["statuses"]["ok"] == len(result.series["t"])
+
+
+def test_rmp_run_takes_the_actuation(capsys):
+    import json
+
+    from scenarios.cli import main
+
+    assert main(["run", "free_reach", "--actuation", "position", "--json"]) == 0
+    metrics = json.loads(capsys.readouterr().out)
+    assert metrics["success"] and metrics["max_velocity_ratio"] <= 1.0
+    assert main(["run", "free_reach", "--actuation", "velocity"]) == 2
+    assert "invalid choice: 'velocity'" in capsys.readouterr().err
