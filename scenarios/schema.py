@@ -16,11 +16,8 @@ A scenario is a TOML file::
     actuation = "torque"             # or "position": servos track the controller (scenarios.actuation)
     hold_s = 0.2                     # the run ends once the last target has held this long [s]
 
-    [faults]                         # optional injected faults (scenarios.faults), all off by default
-    noise_rad = 0.002                # joint position noise [rad]; noise_radps for velocities [rad/s]
-    latency_ticks = 2                # the controller sees the state of 2 ticks ago
-    drop = 0.1                       # share of dropped control ticks (the last command is held)
-    blind = true                     # the flow gets obstacle positions only, no velocities
+    [faults]                         # optional, all off: noise_rad, noise_radps, latency_ticks, drop, blind
+    latency_ticks = 2                # (scenarios.faults)
 
     [resolver_params]                # keyword arguments of the resolver
     [leaves.target_rmp]              # per-leaf parameter overrides, production RMPflow names
