@@ -23,7 +23,7 @@ from scenarios.schema import Scenario
 #: the levels searched per fault, mildest first: noise [rad and rad/s], latency [ticks], drop [share of
 #: ticks], speed and blind [m/s of the moving obstacles]
 LEVELS: dict[str, tuple[float, ...]] = {
-    "noise": (0.001, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1),
+    "noise": (0.001, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5),
     "latency": (1, 2, 5, 10, 20, 50, 100),
     "drop": (0.1, 0.2, 0.4, 0.6, 0.8, 0.9, 0.95),
     "speed": (0.1, 0.25, 0.5, 1.0, 1.5, 2.0),
