@@ -48,7 +48,9 @@ import pinocchio as pin
 
 from rmp.geometry.primitives import Box, Capsule, Plane, Sphere
 from robots.errors import RobotError
+from robots.mujoco_meshes import add_field_geoms
 from robots.robot import Robot
+from robots.urdf_file import resolve_mesh
 
 EE_SITE = "ee"
 """Name of the tool-centre site (at ``robot.ee_frame``)."""
@@ -58,6 +60,8 @@ OBSTACLE_PREFIX = "obstacle_"
 """Obstacle ``i`` is the geom (and body) ``f"{OBSTACLE_PREFIX}{i}"``."""
 ROBOT_BIT = 1
 """Collision bit shared by robot geoms (contype) and floor/obstacle geoms (conaffinity)."""
+OBSTACLE_GROUP = 2
+"""Geom group of the obstacles (robot and floor are group 0): what depth cameras render."""
 
 ROBOT_RGBA = (0.85, 0.85, 0.88, 1.0)
 OBSTACLE_RGBA = (0.85, 0.25, 0.2, 0.6)
@@ -133,7 +137,10 @@ def urdf_text(robot: Robot) -> str:
         for visual in link.findall("visual"):
             link.remove(visual)
     for mesh in root.iter("mesh"):
-        mesh.set("filename", resolve_package(mesh.get("filename", ""), robot.package_dir))
+        filename = mesh.get("filename", "")
+        mesh.set(
+            "filename", resolve_package(filename, robot.package_dir, robot.urdf_path, robot.package_dirs)
+        )
     for extension in root.findall("mujoco"):
         root.remove(extension)
     extension = ElementTree.SubElement(root, "mujoco")
@@ -145,8 +152,16 @@ def urdf_text(robot: Robot) -> str:
     return ElementTree.tostring(root, encoding="unicode")
 
 
-def resolve_package(filename: str, package_dir: Path) -> str:
-    """Map a ``package://`` (or ``file://``) URI to an absolute path under ``package_dir``."""
+def resolve_package(filename: str, package_dir: Path, urdf_path: Path | None = None, package_dirs=()) -> str:
+    """Map a mesh URI to an absolute path: ``package://`` under ``package_dir``, ``file://``, or as is.
+
+    With ``urdf_path``, :func:`robots.urdf_file.resolve_mesh` is tried first (``package_dir``, then
+    ``package_dirs`` and the folders above the URDF; relative paths from the URDF's folder).
+    """
+    if urdf_path is not None:
+        found = resolve_mesh(filename, Path(urdf_path).parent, (package_dir, *package_dirs))
+        if found is not None:
+            return str(found)
     if filename.startswith("package://"):
         return str(Path(package_dir) / filename[len("package://") :])
     if filename.startswith("file://"):
@@ -291,6 +306,11 @@ def add_obstacle(spec: mujoco.MjSpec, index: int, obstacle, mocap: bool) -> None
     body.mocap = mocap
     body.pos = position
     body.quat = matrix_to_quat(rotation)
+    if hasattr(obstacle, "field_query"):  # a mesh or a point cloud (robots.mujoco_meshes)
+        for geom in add_field_geoms(spec, body, obstacle_name(index), obstacle, OBSTACLE_RGBA):
+            detection_only(geom)
+            geom.group = OBSTACLE_GROUP
+        return
     geom = body.add_geom()
     geom.name = obstacle_name(index)
     geom.rgba = MOVING_RGBA if mocap else OBSTACLE_RGBA
@@ -316,6 +336,7 @@ def add_obstacle(spec: mujoco.MjSpec, index: int, obstacle, mocap: bool) -> None
             f"obstacle {index} is a {type(obstacle).__name__}; valid types: Sphere, Box, Capsule, Plane"
         )
     detection_only(geom)
+    geom.group = OBSTACLE_GROUP
 
 
 def detection_only(geom) -> None:
@@ -355,6 +376,8 @@ def obstacle_pose(obstacle) -> tuple[np.ndarray, np.ndarray]:
         return np.asarray(obstacle.position, float), rotation_z_to(obstacle.normal)
     if isinstance(obstacle, Sphere):
         return np.asarray(obstacle.center, float), np.eye(3)
+    if hasattr(obstacle, "field_query"):  # meshes and clouds are in world coordinates
+        return np.zeros(3), np.eye(3)
     raise ObstacleError(
         f"a {type(obstacle).__name__} is not an obstacle; valid types: Sphere, Box, Capsule, Plane"
     )

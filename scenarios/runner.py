@@ -10,7 +10,11 @@ Every control period ``dt`` (``control_dt_s``):
 3. the simulator (:mod:`scenarios.actuation`) realizes ``cmd.qdd`` exactly (``actuation = "torque"``) or its
    servos track ``cmd.q, cmd.v`` (``"position"``) over the period (``physics_dt_s`` substeps);
 4. at the new state the tool pose is compared with the active target (position and, if asked, orientation),
-   and MuJoCo's robot-obstacle contacts are read (penetration = collision).
+   and MuJoCo's robot-obstacle contacts are read (penetration = collision); every few steps the true
+   clearance of the collision meshes is measured (:mod:`scenarios.true_clearance`).
+
+With ``[[cameras]]``, each camera tick renders a depth image before the step and the collision leaf gets
+its point cloud in place of the obstacles (:mod:`scenarios.cameras`).
 
 Settling: the last target is done once it has stayed within tolerance for ``max(hold_s of the target,
 scenario hold_s)`` (default 0.2 s) without interruption; leaving the tolerance restarts the hold. The loop
@@ -51,7 +55,9 @@ class RunResult:
             ``qdd`` (T, nv) commanded, ``ee_position`` (T, 3), ``ee_rotation`` (T, 3, 3),
             ``position_error`` (T,) [m], ``orientation_error`` (T,) [rad], ``clearance`` (T,) [m],
             ``contact`` (T,) bool, ``active_target`` (T,), ``step_us`` (T,), ``obstacle_positions``
-            (T, n_obstacles, 3); the state rows are *after* each step.
+            (T, n_obstacles, 3), ``true_clearance`` (T,) [m] (the collision meshes by coal, every
+            :data:`scenarios.true_clearance.DEFAULT_EVERY` steps, NaN between); the state rows are *after*
+            each step.
         scenario: the scenario that ran.
         resolver: the resolver name.
         seed: the seed.
@@ -99,6 +105,7 @@ class _Recorder:
             "active_target": np.zeros(steps, dtype=int),
             "step_us": np.zeros(steps),
             "obstacle_positions": np.zeros((steps, n_obstacles, 3)),
+            "true_clearance": np.full(steps, np.nan),
         }
 
     def row(self, **values) -> None:
@@ -164,8 +171,10 @@ def run_scenario(
     """
     from rmp.controller import Controller
     from scenarios.actuation import apply, make_simulator
+    from scenarios.cameras import DepthCameras
     from scenarios.faults import FaultInjector
     from scenarios.sim import control_steps
+    from scenarios.true_clearance import DEFAULT_EVERY, TrueClearance
 
     seed = scenario.seed if seed is None else int(seed)
     setup = setup or build_flow(scenario, resolver=resolver, seed=seed)
@@ -183,6 +192,7 @@ def run_scenario(
         q0=setup.q0,
     )
     sim.reset(setup.q0)
+    truth, cameras = TrueClearance(robot, setup.obstacles), None
     dt = sim.control_dt
     controller = Controller(flow, dt)
     controller.reset(setup.q0)
@@ -214,9 +224,15 @@ def run_scenario(
                     velocity = np.zeros(3) if faults.blind else motion.velocity(t)
                     obstacles[i] = obstacles[i].moved(motion.position(t), velocity)
                     sim.set_obstacle(i, obstacles[i])
-                setup.collision_leaf.update(obstacles)
-                if setup.detour_leaf is not None:
+                    truth.move(i, obstacles[i])
+                if not scenario.cameras:
+                    setup.collision_leaf.update(obstacles)
+                if setup.detour_leaf is not None and not scenario.cameras:
                     setup.detour_leaf.update(obstacles)
+            if scenario.cameras:  # the flow sees the obstacles only through the cameras' clouds
+                cameras = cameras or DepthCameras(sim.model, scenario.cameras)
+                if cameras.due(t):
+                    setup.collision_leaf.update([cameras.capture(sim.data, t)])
             q_m, v_m, t_m = injector.measure(sim.q, sim.v, sim.t)
             if command is not None and injector.drop():
                 statuses["dropped"] += 1
@@ -254,6 +270,8 @@ def run_scenario(
                 step_us=step_us,
                 obstacle_positions=[o.position for o in obstacles] if obstacles else np.zeros((0, 3)),
             )
+            if k % DEFAULT_EVERY == 0 or tracker.done:
+                record.arrays["true_clearance"][record.count - 1] = truth(sim.q)
             if live:
                 if sim.t >= next_dominant:
                     dominant, next_dominant = _dominant(flow, sim.q, sim.v), sim.t + DOMINANT_PERIOD_S
@@ -274,6 +292,8 @@ def run_scenario(
         error = f"{type(failure).__name__}: {failure}"
     finally:
         wall_s = time.perf_counter() - wall_start
+        if cameras is not None:
+            cameras.close()
         for observer in observers:
             try:
                 observer.close()
@@ -306,5 +326,7 @@ def run_scenario(
             "targets_done": min(tracker.active, len(goals)),
             "statuses": statuses,
             "actuation": actuation or scenario.actuation,
+            "camera_cloud": None if cameras is None else cameras.last,
+            "camera_frames": 0 if cameras is None else cameras.frames,
         },
     )

@@ -35,6 +35,12 @@ HEADLIGHT_AMBIENT = (0.3, 0.3, 0.3)
 HEADLIGHT_DIFFUSE = (0.5, 0.5, 0.5)
 TARGET_RADIUS_M = 0.02
 TARGET_RGBA = (0.1, 0.75, 0.25, 1.0)
+SPHERE_RGBA = (0.2, 0.5, 0.95, 0.3)
+"""Colour of the control spheres drawn with ``spheres=True``."""
+#: points of clouds (cloud obstacles, a depth camera's last cloud) are drawn as small blue balls
+POINT_RADIUS_M = 0.004
+POINT_RGBA = (0.15, 0.45, 0.95, 1.0)
+MAX_DRAWN_POINTS = 6000
 
 
 class _NoContextError(Exception):
@@ -76,6 +82,9 @@ def render_array(
     height: int = 480,
     targets: Sequence[np.ndarray] = (),
     floor: bool = True,
+    spheres: bool = False,
+    points: np.ndarray | None = None,
+    azimuth_deg: float = CAMERA_AZIMUTH_DEG,
 ) -> np.ndarray:
     """Render ``robot`` at configuration ``q`` among ``obstacles``; return RGB pixels ``(height, width, 3)``.
 
@@ -87,6 +96,10 @@ def render_array(
         height: image height [px].
         targets: target positions [m] drawn as small green balls.
         floor: draw the floor.
+        spheres: draw the robot's control spheres (translucent blue) over it.
+        points: extra points (N, 3) [m] drawn as small blue balls (e.g. a depth camera's cloud); the points of
+            point-cloud obstacles are drawn too (their MuJoCo geom is their convex hull).
+        azimuth_deg: the camera's azimuth about the vertical through the point it looks at [deg].
 
     Raises:
         VizUnavailable: if no offscreen OpenGL backend works in this process.
@@ -120,24 +133,28 @@ def render_array(
         camera.type = mujoco.mjtCamera.mjCAMERA_FREE
         camera.lookat[:] = CAMERA_LOOKAT_M
         camera.distance = CAMERA_DISTANCE_M
-        camera.azimuth = CAMERA_AZIMUTH_DEG
+        camera.azimuth = float(azimuth_deg)
         camera.elevation = CAMERA_ELEVATION_DEG
-        scene = mujoco.MjvScene(model, maxgeom=10000)
+        scene = mujoco.MjvScene(model, maxgeom=10000 + MAX_DRAWN_POINTS)
         mujoco.mjv_updateScene(
             model, data, mujoco.MjvOption(), None, camera, mujoco.mjtCatBit.mjCAT_ALL, scene
         )
-        for position in targets:
+        balls = [(np.asarray(p, dtype=float), TARGET_RADIUS_M, TARGET_RGBA) for p in targets]
+        if spheres:
+            balls += [(c, float(r), SPHERE_RGBA) for c, r in zip(*sphere_world(robot, q), strict=True)]
+        for position, radius, rgba in balls:
             if scene.ngeom >= scene.maxgeom:
                 break
             mujoco.mjv_initGeom(
                 scene.geoms[scene.ngeom],
                 mujoco.mjtGeom.mjGEOM_SPHERE,
-                np.array([TARGET_RADIUS_M, 0.0, 0.0]),
-                np.asarray(position, dtype=float),
+                np.array([radius, 0.0, 0.0]),
+                position,
                 np.eye(3).ravel(),
-                np.array(TARGET_RGBA, dtype=np.float32),
+                np.array(rgba, dtype=np.float32),
             )
             scene.ngeom += 1
+        _add_points(scene, _cloud_points(obstacles, points))
         render_context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
         try:
             mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, render_context)
@@ -152,6 +169,46 @@ def render_array(
     return np.flipud(pixels).copy()
 
 
+def sphere_world(robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World centres [m] ``(S, 3)`` and radii ``(S,)`` of ``robot``'s control spheres at ``q``."""
+    import pinocchio as pin
+
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, np.asarray(q, dtype=float))
+    spheres = robot.spheres
+    centers = [data.oMf[int(f)].act(c) for f, c in zip(spheres.frame_ids, spheres.centers, strict=True)]
+    return np.array(centers).reshape(-1, 3), np.asarray(spheres.radii, dtype=float)
+
+
+def _cloud_points(obstacles: Sequence, points) -> np.ndarray:
+    """The points to draw: those of point-cloud obstacles and ``points``, subsampled (seeded) to a budget."""
+    clouds = [
+        np.asarray(ob.points) for ob in obstacles if hasattr(ob, "field_query") and hasattr(ob, "radius")
+    ]
+    if points is not None:
+        clouds.append(np.asarray(points, dtype=float).reshape(-1, 3))
+    if not clouds:
+        return np.zeros((0, 3))
+    merged = np.concatenate(clouds)
+    if len(merged) > MAX_DRAWN_POINTS:
+        merged = merged[np.random.default_rng(0).choice(len(merged), MAX_DRAWN_POINTS, replace=False)]
+    return merged
+
+
+def _add_points(scene, points: np.ndarray) -> None:
+    import mujoco
+
+    size = np.array([POINT_RADIUS_M, 0.0, 0.0])
+    rgba = np.array(POINT_RGBA, dtype=np.float32)
+    for point in points:
+        if scene.ngeom >= scene.maxgeom:
+            break
+        mujoco.mjv_initGeom(
+            scene.geoms[scene.ngeom], mujoco.mjtGeom.mjGEOM_SPHERE, size, point, np.eye(3).ravel(), rgba
+        )
+        scene.ngeom += 1
+
+
 def render_png(
     robot,
     q: np.ndarray,
@@ -161,6 +218,9 @@ def render_png(
     height: int = 480,
     *,
     targets: Sequence[np.ndarray] = (),
+    spheres: bool = False,
+    points: np.ndarray | None = None,
+    azimuth_deg: float = CAMERA_AZIMUTH_DEG,
 ) -> Path:
     """Render ``robot`` at ``q`` among ``obstacles`` (see :func:`render_array`) and write a PNG to ``path``.
 
@@ -176,12 +236,24 @@ def render_png(
     """
     path = Path(path)
     try:
-        pixels = render_array(robot, q, obstacles, width=width, height=height, targets=targets)
+        pixels = render_array(
+            robot,
+            q,
+            obstacles,
+            width=width,
+            height=height,
+            targets=targets,
+            spheres=spheres,
+            points=points,
+            azimuth_deg=azimuth_deg,
+        )
     except VizUnavailable as error:
         cause = error.__cause__
         if not (isinstance(cause, _NoContextError) and cause.retry_in_child):
             raise
-        _render_in_child(robot.name, q, obstacles, path, width, height, targets, error)
+        source = (robot.source or robot.name, dict(robot.options))
+        extras = {"spheres": spheres, "points": points, "azimuth_deg": azimuth_deg}
+        _render_in_child((*source, extras), q, obstacles, path, width, height, targets, error)
         return path
     write_png(pixels, path)
     return path
@@ -205,13 +277,13 @@ def write_png(pixels: np.ndarray, path: Path) -> None:
         raise
 
 
-def _render_in_child(name, q, obstacles, path, width, height, targets, error) -> None:
+def _render_in_child(source, q, obstacles, path, width, height, targets, error) -> None:
     with tempfile.TemporaryDirectory() as folder:
         job = Path(folder) / "job.pickle"
         job.write_bytes(
             pickle.dumps(
                 (
-                    name,
+                    source,
                     np.asarray(q),
                     tuple(obstacles),
                     str(path),
@@ -235,12 +307,18 @@ def _render_in_child(name, q, obstacles, path, width, height, targets, error) ->
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Render one pickled job ``(robot name, q, obstacles, path, width, height, targets)``."""
+    """Render one pickled job: ``((robot source, options, extras), q, obstacles, path, w, h, targets)``.
+
+    ``extras`` holds the keyword arguments ``spheres``, ``points`` and ``azimuth_deg`` of
+    :func:`render_array`; a plain robot name as the source renders with the defaults.
+    """
     import robots
 
     args = sys.argv[1:] if argv is None else list(argv)
-    name, q, obstacles, path, width, height, targets = pickle.loads(Path(args[0]).read_bytes())
-    pixels = render_array(robots.load(name), q, obstacles, width=width, height=height, targets=targets)
+    source, q, obstacles, path, width, height, targets = pickle.loads(Path(args[0]).read_bytes())
+    name, options, extras = (source, {}, {}) if isinstance(source, str) else source
+    robot = robots.load(name, **options)
+    pixels = render_array(robot, q, obstacles, width=width, height=height, targets=targets, **extras)
     write_png(pixels, Path(path))
     return 0
 

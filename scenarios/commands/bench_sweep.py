@@ -8,7 +8,7 @@ import json
 EXIT_OK = 0
 
 
-def sweep(args: argparse.Namespace, scenarios, faults) -> int:
+def sweep(args: argparse.Namespace, scenarios, faults, robot=None) -> int:
     """Bisect the levels of ``args.sweep_fault`` (:func:`scenarios.sweep.sweep_fault`); print a table or JSON.
 
     ``faults`` (from ``--faults``) are kept on at every level, the swept one set to the level.
@@ -24,7 +24,7 @@ def sweep(args: argparse.Namespace, scenarios, faults) -> int:
     def run_level(level):
         batch = scenarios
         if name in ("speed", "blind") and level is not None:
-            batch = generate(args.name, args.n, args.seed, args.robot, obstacle_speed_mps=level)
+            batch = generate(args.name, args.n, args.seed, robot or args.robot, obstacle_speed_mps=level)
         chosen = (faults or Faults()) if level is None else fault_at(name, level, faults)
         batch = with_conditions(batch, faults=chosen, actuation=args.actuation)
         rows = run_suite(batch, resolver=args.resolver, workers=args.workers, progress=not quiet)

@@ -19,6 +19,7 @@ def test_bench_step_json_lists_every_case(capsys):
     assert ("kinematics", "-", 0) in cases
     for resolver in ("deterministic", "constrained"):
         assert ("reach", resolver, 0) in cases
+        assert {("reach_node", resolver, 0), ("reach_node_fd", resolver, 0)} <= cases
         assert {("reach_avoid", resolver, n) for n in OBSTACLE_COUNTS} <= cases
     stochastic = {(row["case"], row["obstacles"], row["samples"]) for row in rows if "samples" in row}
     assert {(f"wasserstein_{s}", 5, k) for s in STOCHASTIC_COUNTS for k in SAMPLE_COUNTS} == stochastic
