@@ -12,6 +12,7 @@ Damping(...)
 
 from rmp import centroids, config, distributions, errors, leaves, maps
 from rmp.algebra import Pullback, Rmp, pullback, regularized_solve
+from rmp.controller import Command, Controller
 from rmp.flow import Flow, FlowReport
 from rmp.geometry.mesh import Mesh
 from rmp.geometry.point_cloud import PointCloud
@@ -23,7 +24,9 @@ __all__ = [
     "RESOLVERS",
     "Box",
     "Capsule",
+    "Command",
     "Constrained",
+    "Controller",
     "Deterministic",
     "Flow",
     "FlowReport",

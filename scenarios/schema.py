@@ -14,6 +14,8 @@ A scenario is a TOML file::
     expect = "success"               # or "stall" (a trap the deterministic resolver cannot solve)
     tags = ["reach"]
     joint_limit_buffers = [0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01]   # optional: limits padded [rad]
+    actuation = "torque"             # or "position" (scenarios.actuation); [faults]: scenarios.faults
+    hold_s = 0.2                     # the run ends once the last target has held this long [s]
 
     [resolver_params]                # keyword arguments of the resolver
     [leaves.target_rmp]              # per-leaf parameter overrides, production RMPflow names
@@ -65,6 +67,7 @@ import pydantic
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
 from scenarios.errors import ScenarioError
+from scenarios.faults import Faults
 from scenarios.schema_world import CameraSpec, MeshSpec, PointsSpec
 
 Vec3 = tuple[float, float, float]
@@ -258,6 +261,9 @@ class Scenario(_Model):
     seed: Annotated[int, Field(ge=0)] = 0
     expect: Literal["success", "stall"] = "success"
     tags: list[str] = Field(default_factory=list)
+    actuation: Literal["torque", "position"] = "torque"
+    hold_s: NonNegative = 0.2
+    faults: Faults = Field(default_factory=Faults)
     #: folder that mesh and point-cloud files are relative to (the scenario file's; set on loading)
     source_dir: str = ""
 

@@ -13,6 +13,8 @@ from the base axis (:func:`horizontal_reach`); for a smaller arm every length of
 distances, obstacle sizes and clearances) is multiplied by :func:`workspace_scale`, ``reach /
 REFERENCE_REACH_M``, so a 0.4 m arm gets the same kind of problem as the xArm7. The random draws do not
 depend on the scale. A run lasts 4 s, times :func:`duration_scale` for an arm with slow joints.
+With ``obstacle_speed_mps > 0`` every obstacle also moves (:func:`scenarios.moving.add_motion`): it
+sweeps back and forth across the path at up to that speed.
 """
 
 from __future__ import annotations
@@ -87,8 +89,10 @@ class UnknownSuiteError(KeyError):
         return self.args[0]
 
 
-def generate(name: str, n: int, seed: int = 0, robot: str | RobotFile = "panda") -> list[Scenario]:
+def generate(name: str, n: int, seed: int = 0, robot: str | RobotFile = "panda", **options) -> list[Scenario]:
     """Return the ``n`` scenarios of suite ``name`` for ``seed`` (``robot``: a name, URDF path or table).
+
+    ``options`` go to the generator (``obstacle_speed_mps`` of ``reach-avoid``).
 
     Raises:
         UnknownSuiteError: ``name`` is not in :data:`GENERATORS`.
@@ -96,7 +100,7 @@ def generate(name: str, n: int, seed: int = 0, robot: str | RobotFile = "panda")
     """
     if name not in GENERATORS:
         raise UnknownSuiteError(name)
-    return GENERATORS[name](n, seed, robot)
+    return GENERATORS[name](n, seed, robot, **options)
 
 
 @functools.cache
@@ -180,8 +184,10 @@ def start_clearance(robot: str | RobotFile, obstacles) -> float:
 
 
 @generator("reach-avoid")
-def reach_avoid(n: int, seed: int = 0, robot: str | RobotFile = "panda") -> list[Scenario]:
-    """Random feasible reach/avoid scenarios (see the module docstring)."""
+def reach_avoid(
+    n: int, seed: int = 0, robot: str | RobotFile = "panda", obstacle_speed_mps: float = 0.0
+) -> list[Scenario]:
+    """Random feasible reach/avoid scenarios (module docstring); obstacles move at up to a speed [m/s]."""
     model = load_robot(robot)
     start, body_points, frame_id = _robot_geometry(robot)
     scale = workspace_scale(robot)
@@ -198,6 +204,10 @@ def reach_avoid(n: int, seed: int = 0, robot: str | RobotFile = "panda") -> list
                 spec = _obstacle(rng, start, target, body_points, robot, scale)
                 if spec is not None:
                     obstacles.append(spec)
+        if obstacle_speed_mps > 0.0:
+            from scenarios.moving import add_motion
+
+            obstacles = add_motion(obstacles, target, robot, obstacle_speed_mps, [seed, i])
         out.append(
             Scenario.model_validate(
                 {
@@ -244,7 +254,11 @@ def run_suite(
 
 
 def aggregate(rows: Sequence[dict]) -> dict:
-    """Suite numbers: success rate, collision rate, median time to target, minimum clearance, median step."""
+    """Suite numbers: success and collision rates, median time to target, minimum clearance, median step.
+
+    Also the safety numbers: ``collisions`` (contact episodes, all runs), ``joint_limit_violations`` (control
+    steps outside the limits, all runs) and ``max_velocity_ratio`` (``max |v_i| / v_max_i`` over all runs).
+    """
     n = len(rows)
     times = [r["time_to_target_s"] for r in rows if r["success"] and r["time_to_target_s"] is not None]
     clearances = [r["min_clearance_m"] for r in rows if r["min_clearance_m"] is not None]
@@ -256,6 +270,11 @@ def aggregate(rows: Sequence[dict]) -> dict:
         "median_time_to_target_s": float(np.median(times)) if times else None,
         "min_clearance_m": float(np.min(clearances)) if clearances else None,
         "median_control_step_us": float(np.median(steps)) if steps else None,
+        "collisions": int(sum(r.get("collisions", 0) for r in rows)),
+        "joint_limit_violations": int(sum(r.get("joint_limit_violations", 0) for r in rows)),
+        "max_velocity_ratio": max(
+            (r["max_velocity_ratio"] for r in rows if "max_velocity_ratio" in r), default=None
+        ),
     }
 
 

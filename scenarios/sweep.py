@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Sequence
 
 from scenarios.jobs import Job, run_job, unique
@@ -14,24 +13,18 @@ def sweep(
     """Run the ``jobs`` that ``store`` does not have yet on ``executor``; return ``(rows, ran)``.
 
     Each row goes to ``store`` (a :class:`scenarios.results.ResultStore`, opened) the moment it arrives, and
-    the progress bar (stderr) counts it then. ``rows`` are those of ``jobs``, in their order, read back from
-    the store (or as they came, without one); ``ran`` is how many ran now. On Ctrl-C the rows that arrived
+    the progress (stderr: a bar on a terminal, a line per 10 s in a log) counts it then. ``rows`` are those
+    of ``jobs``, in their order, read back from the store (or as they came, without one); ``ran`` is how
+    many ran now. On Ctrl-C the rows that arrived
     are kept and ``KeyboardInterrupt`` propagates. A job given twice (same ``run_id``) runs once.
     """
-    from tqdm import tqdm
+    from scenarios.log_progress import progress_bar
 
     wanted = [job.run_id for job in jobs]  # a job given twice runs once; both get its row
     jobs = unique(jobs)
     done = store.done() if store is not None else set()
     todo = [job for job in jobs if job.run_id not in done]
-    bar = tqdm(
-        total=len(jobs),
-        initial=len(jobs) - len(todo),
-        file=sys.stderr,
-        disable=not progress,
-        desc="scenarios",
-        unit="run",
-    )
+    bar = progress_bar(len(jobs), "scenarios", enabled=progress, initial=len(jobs) - len(todo))
     arrived: dict[str, dict] = {}
     results = executor.map(function, todo)
     try:
