@@ -108,16 +108,8 @@ def sampled_pairs(
                 dropped.append((objects[i].name, objects[j].name, "rigidly connected links"))
             else:
                 candidates.append((i, j))
-    collision.removeAllCollisionPairs()
-    for i, j in candidates:
-        collision.addCollisionPair(pin.CollisionPair(i, j))
-    rng = np.random.default_rng(SEED)
-    configurations = [home, *rng.uniform(low, high, size=(samples, model.nq))]
-    contacts = np.zeros((len(configurations), len(candidates)), dtype=bool)
-    data, geometry_data = model.createData(), collision.createData()
-    for k, q in enumerate(configurations):
-        pin.computeCollisions(model, data, collision, geometry_data, q, False)
-        contacts[k] = [result.isCollision() for result in geometry_data.collisionResults]
+    configurations = [home, *random_configurations(low, high, samples)]
+    contacts = contact_matrix(model, collision, candidates, configurations)
     share = contacts[1:].mean(axis=0) if samples else np.zeros(len(candidates))
     kept = []
     for index, (i, j) in enumerate(candidates):
@@ -133,3 +125,35 @@ def sampled_pairs(
     for i, j in kept:
         collision.addCollisionPair(pin.CollisionPair(i, j))
     return tuple(dropped)
+
+
+def random_configurations(low: np.ndarray, high: np.ndarray, samples: int, seed: int = SEED) -> np.ndarray:
+    """Return ``samples`` configurations drawn uniformly in ``[low, high]`` [rad] (seeded), one per row."""
+    rng = np.random.default_rng(seed)
+    return rng.uniform(low, high, size=(samples, len(low)))
+
+
+def contact_matrix(
+    model: pin.Model, collision: pin.GeometryModel, pairs: list[tuple[int, int]], configurations
+) -> np.ndarray:
+    """Coal contact of each object pair in each configuration: ``contacts[k, p]`` for configuration ``k``.
+
+    Args:
+        model: the robot model.
+        collision: its collision model; its pairs are replaced by ``pairs``.
+        pairs: ``(i, j)`` indices of collision objects to check.
+        configurations: configurations [rad], one per row.
+
+    Returns:
+        Boolean array of shape ``(len(configurations), len(pairs))``.
+
+    """
+    collision.removeAllCollisionPairs()
+    for i, j in pairs:
+        collision.addCollisionPair(pin.CollisionPair(i, j))
+    contacts = np.zeros((len(configurations), len(pairs)), dtype=bool)
+    data, geometry_data = model.createData(), collision.createData()
+    for k, q in enumerate(configurations):
+        pin.computeCollisions(model, data, collision, geometry_data, np.asarray(q, dtype=float), False)
+        contacts[k] = [result.isCollision() for result in geometry_data.collisionResults]
+    return contacts

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from robots.collision_pairs import srdf_pairs
 from robots.errors import RobotDataMissing, RobotError, UnknownRobot
 from robots.paths import robot_file, share_dir, spec_file
 from robots.robot import Robot, Spheres
@@ -135,25 +136,12 @@ def _load_registered(name: str) -> Robot:
     """
     entry = spec(name)
     urdf, srdf, package_dir = robot_file(entry.urdf), spec_file(entry.srdf), share_dir()
-    model, collision, visual = build_models(urdf, package_dir)
-    if entry.locked:
-        q_ref = pin.neutral(model)
-        lock_ids = []
-        for joint, value in entry.locked.items():
-            jid = model.getJointId(joint)
-            q_ref[model.joints[jid].idx_q] = value
-            lock_ids.append(jid)
-        model, (collision, visual) = pin.buildReducedModel(model, [collision, visual], lock_ids, q_ref)
-    collision.addAllCollisionPairs()
-    pin.removeCollisionPairs(model, collision, str(srdf))
+    model, collision, visual = registered_models(entry)
+    srdf_pairs(model, collision, srdf)
     pairs = tuple(
         (collision.geometryObjects[p.first].name, collision.geometryObjects[p.second].name)
         for p in collision.collisionPairs
     )
-    for geometry in collision.geometryObjects:
-        if hasattr(geometry.geometry, "buildConvexHull"):
-            geometry.geometry.buildConvexHull(True, "Qt")
-            geometry.geometry = geometry.geometry.convex
     home = np.array(entry.home, dtype=float)
     if home.shape != (model.nq,):
         raise RobotDataMissing(f"home pose of {name!r} has {home.size} values, the model has nq={model.nq}")
@@ -195,6 +183,29 @@ def _with_spheres(robot: Robot) -> Robot:
     key = cache_key(text, meshes, robot.locked, FitParameters())
     spheres, hit = cached_spheres(robot, key, FitParameters())
     return replace(robot, spheres=spheres, spheres_origin="cached" if hit else "fitted")
+
+
+def registered_models(entry: RobotSpec) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:
+    """Build the models of a registry entry: locked joints removed, collision meshes made convex hulls.
+
+    Raises:
+        RobotDataMissing: if example-robot-data is not installed.
+
+    """
+    model, collision, visual = build_models(robot_file(entry.urdf), share_dir())
+    if entry.locked:
+        q_ref = pin.neutral(model)
+        lock_ids = []
+        for joint, value in entry.locked.items():
+            jid = model.getJointId(joint)
+            q_ref[model.joints[jid].idx_q] = value
+            lock_ids.append(jid)
+        model, (collision, visual) = pin.buildReducedModel(model, [collision, visual], lock_ids, q_ref)
+    for geometry in collision.geometryObjects:
+        if hasattr(geometry.geometry, "buildConvexHull"):
+            geometry.geometry.buildConvexHull(True, "Qt")
+            geometry.geometry = geometry.geometry.convex
+    return model, collision, visual
 
 
 def build_models(urdf, package_dir) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:
