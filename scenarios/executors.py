@@ -104,6 +104,29 @@ def _ray():
     return ray
 
 
+def start_local_ray(num_cpus: int, object_store_mb: int = 128, **options) -> None:
+    """Start a private Ray cluster on this machine, on the loopback interface only.
+
+    On Linux Ray names its node by the address of the interface that has the default route and its servers
+    and workers talk to each other there. A private cluster has no use for another machine, so it is kept on
+    ``127.0.0.1``: Ray does that on the platforms it treats as single-machine, and its switch for that
+    (``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0``) is set here for this process and the helper processes Ray
+    starts, which read it from the environment. No dashboard; ``options`` go to ``ray.init``.
+    """
+    os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
+    ray = _ray()
+    from ray._private import ray_constants
+
+    ray_constants.ENABLE_RAY_CLUSTER = False  # read when this process looks up its own node address
+    ray.init(
+        num_cpus=num_cpus,
+        object_store_memory=object_store_mb * 1024 * 1024,
+        _node_ip_address="127.0.0.1",
+        include_dashboard=False,
+        **options,
+    )
+
+
 def _call(function, job):
     _init_worker(_robot_of(job))
     return function(job)
@@ -136,17 +159,12 @@ class RayExecutor:
         ray = _ray()
         self._owner = False
         if not ray.is_initialized():
-            options = {"include_dashboard": False, "log_to_driver": False, "logging_level": "warning"}
+            options = {"log_to_driver": False, "logging_level": "warning"}
             try:
                 if address is None:
-                    ray.init(
-                        num_cpus=workers or os.cpu_count() or 1,
-                        object_store_memory=object_store_mb * 1024 * 1024,
-                        _node_ip_address="127.0.0.1",
-                        **options,
-                    )
+                    start_local_ray(workers or os.cpu_count() or 1, object_store_mb, **options)
                 else:
-                    ray.init(address=address, **options)
+                    ray.init(address=address, include_dashboard=False, **options)
             except (ConnectionError, RuntimeError, ValueError) as error:
                 raise ExecutorUnavailable(f"--executor ray: cannot reach a Ray cluster ({error})") from None
             self._owner = True

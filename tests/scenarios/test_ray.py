@@ -10,7 +10,7 @@ import pytest
 
 from rmp import config
 from scenarios.cli import main
-from scenarios.executors import LocalExecutor, RayExecutor
+from scenarios.executors import LocalExecutor, RayExecutor, start_local_ray
 from scenarios.jobs import make_jobs, run_job
 from scenarios.results import TIMING_COLUMNS, ResultStore
 from scenarios.suite import generate
@@ -22,14 +22,7 @@ ray = pytest.importorskip("ray")
 @pytest.fixture(scope="module")
 def cluster():
     """A two-CPU Ray cluster on the loopback interface, without dashboard, with a small object store."""
-    ray.init(
-        num_cpus=2,
-        include_dashboard=False,
-        object_store_memory=80 * 1024 * 1024,
-        _node_ip_address="127.0.0.1",
-        log_to_driver=False,
-        logging_level="warning",
-    )
+    start_local_ray(2, 80, log_to_driver=False, logging_level="warning")
     ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
     yield
     ray.shutdown()
@@ -86,3 +79,7 @@ def test_bench_suite_and_tune_run_on_ray(cluster, tmp_path, capsys):
     argv += ["--out", str(best)]
     assert main(argv) == 0
     assert len(config.load(best).joint_limit_buffers) == 6  # the ur5's joints
+
+
+def test_the_local_cluster_stays_on_the_loopback_interface(cluster):
+    assert {node["NodeManagerAddress"] for node in ray.nodes()} == {"127.0.0.1"}
