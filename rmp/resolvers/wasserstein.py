@@ -33,7 +33,9 @@ class Wasserstein:
     ``sum_i w_i W_2^2((J_i . + c_i) # nu, Y_i; |.|_{M_i})`` (:func:`rmp.centroids.wasserstein_barycenter`).
     The Dirac leaves enter as one aggregate Dirac with map ``I``, metric ``A_D = sum_D w J^T M J`` and target
     ``A_D^{-1} f_D`` (the same pulled-back force and metric, hence the same objective up to a constant).
-    The previous step's support warm-starts the descent.
+    With one or two stochastic leaves the barycenter is exact (:mod:`rmp.centroids.pairwise`); with more,
+    the first step of a set of stochastic leaves also starts from the best pairwise solutions and the later
+    steps warm-start the descent from the previous step's support.
 
     Output (``output``):
 
@@ -139,6 +141,9 @@ class Wasserstein:
         offsets.append(np.zeros(n))
         signature = tuple([i for i, _ in stochastic])
         init = self.support if signature == self._signature else None
+        # two stochastic leaves: exact every step; more: pairwise starts when the modes are new, then the
+        # descent warm-started from the previous step's support (which keeps the modes consistent)
+        method = "auto" if init is None or len(stochastic) <= 2 else "descent"
         # every input is built here with consistent shapes from finite leaf terms: skip the public checks
         support, info = barycenter_trusted(
             samples,
@@ -151,6 +156,7 @@ class Wasserstein:
             restarts=self.restarts,
             max_iter=self.max_iter,
             init=init,
+            method=method,
         )
         self.support, self.info, self._signature = support, info, signature
         qdd = self._reduce(support, info, stochastic, labels, problem.M)

@@ -193,7 +193,7 @@ def test_wasserstein_resolver_fast_path_equals_the_public_barycenter(panda, monk
 
     fast = run(3)
 
-    def public(samples, maps, metrics, weights, offsets, n_support, rng, restarts=1, max_iter=50, init=None):
+    def public(samples, maps, metrics, weights, offsets, n_support, rng, restarts=1, max_iter=50, **options):
         return wasserstein_barycenter(
             samples,
             maps,
@@ -204,7 +204,7 @@ def test_wasserstein_resolver_fast_path_equals_the_public_barycenter(panda, monk
             rng=rng,
             restarts=restarts,
             max_iter=max_iter,
-            init=init,
+            **options,
         )
 
     monkeypatch.setattr(module, "barycenter_trusted", public)

@@ -18,7 +18,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
 
-import rmp.centroids.wasserstein as wasserstein
+import rmp.centroids.problem as barycenter_problem
+import rmp.centroids.transport as transport
 from rmp.centroids.assignment import assignment_kernel, has_repeated_lines, linear_assignment
 from rmp.centroids.wasserstein import (
     BarycenterInfo,
@@ -113,7 +114,7 @@ def test_support_mean_is_resolve_of_sample_means(monkeypatch, sizes, K, force_lp
     balanced sample tuples, so it has the same mean when K_i divides K.
     """
     if force_lp:
-        monkeypatch.setattr(wasserstein, "REPLICATE_MAX", 1)
+        monkeypatch.setattr(transport, "REPLICATE_MAX", 1)
     problem, K = make_problem(3, K=K, sizes=sizes)
     expected = resolve(
         problem["maps"],
@@ -124,7 +125,11 @@ def test_support_mean_is_resolve_of_sample_means(monkeypatch, sizes, K, force_lp
     )
     seen = []
     support, info = wasserstein_barycenter(
-        **problem, n_support=K, rng=1, callback=lambda it, X, F: seen.append((it, X))
+        **problem,
+        n_support=K,
+        rng=1,
+        callback=lambda it, X, F: seen.append((it, X)),
+        method="descent",
     )
     assert len(seen) == info.iterations + 1 >= 2
     for it, X in seen:
@@ -143,6 +148,7 @@ def test_objective_never_increases_and_converges(seed):
         rng=seed,
         max_iter=50,
         callback=lambda it, X, F: (supports.append(X), reported.append(F)),
+        method="descent",
     )
     exact = [barycenter_objective(X, **problem) for X in supports]
     assert np.all(np.diff(exact) <= 1e-12 * exact[0])
@@ -153,7 +159,7 @@ def test_objective_never_increases_and_converges(seed):
     np.testing.assert_allclose(barycenter_objective(support, **problem), info.objective, rtol=1e-12)
     np.testing.assert_array_equal(support, supports[-1])
     # converged means a fixed point: restarting from the result changes nothing
-    again, info2 = wasserstein_barycenter(**problem, n_support=K, init=support, max_iter=50)
+    again, info2 = wasserstein_barycenter(**problem, n_support=K, init=support, max_iter=50, method="descent")
     np.testing.assert_allclose(again, support, rtol=0, atol=1e-12)
     assert info2.iterations == 1 and info2.converged
 
@@ -179,7 +185,7 @@ def test_all_dirac_returns_deterministic_resolve():
 def test_max_iter_zero_returns_the_initialization():
     problem, K = make_problem(6)
     init = np.random.default_rng(0).normal(size=(K, 7))
-    support, info = wasserstein_barycenter(**problem, n_support=K, init=init, max_iter=0)
+    support, info = wasserstein_barycenter(**problem, n_support=K, init=init, max_iter=0, method="descent")
     np.testing.assert_array_equal(support, init)
     assert info.iterations == 0 and not info.converged
     np.testing.assert_allclose(info.objective, barycenter_objective(init, **problem), rtol=1e-12)
@@ -195,11 +201,13 @@ def test_restarts_keep_the_lowest_objective():
         else:
             finals[-1] = F
 
-    support, info = wasserstein_barycenter(**problem, n_support=K, rng=2, restarts=6, callback=record)
+    support, info = wasserstein_barycenter(
+        **problem, n_support=K, rng=2, restarts=6, callback=record, method="descent"
+    )
     assert len(finals) == 6
     assert info.objective == min(finals)
     assert info.restart == int(np.argmin(finals))
-    one, info_one = wasserstein_barycenter(**problem, n_support=K, rng=2, restarts=1)
+    one, info_one = wasserstein_barycenter(**problem, n_support=K, rng=2, restarts=1, method="descent")
     assert info.objective <= info_one.objective
 
 
@@ -259,7 +267,7 @@ def test_one_dimensional_closed_form(monkeypatch, K, sizes, force_lp):
     interval [k/K, (k+1)/K]: Qbar_ik is that average of Q_i (the sorted samples when K_i = K).
     """
     if force_lp:
-        monkeypatch.setattr(wasserstein, "REPLICATE_MAX", 1)
+        monkeypatch.setattr(transport, "REPLICATE_MAX", 1)
     rng = np.random.default_rng(K + sum(sizes))
     j = np.array([1.5, -0.7, 0.4])
     mm = np.array([2.0, 0.5, 1.0])
@@ -442,7 +450,9 @@ def test_identity_maps_reduce_to_standard_free_support_barycenter(sizes):
     samples = [rng.normal(size=(Ki, n)) + 2.0 * rng.normal(size=n) for Ki in sizes]
     eye = [np.eye(n)] * len(sizes)
     init = rng.normal(size=(K, n))
-    support, info = wasserstein_barycenter(samples, eye, eye, n_support=K, init=init, max_iter=100)
+    support, info = wasserstein_barycenter(
+        samples, eye, eye, n_support=K, init=init, max_iter=100, method="descent"
+    )
     reference = textbook_free_support(samples, init)
     np.testing.assert_allclose(support, reference, rtol=0, atol=1e-10)
     # objective of the standard problem: (1/L) sum_i W2^2, i.e. ours with equal weights divided by L
@@ -501,7 +511,7 @@ def test_barycenter_objective_matches_independent_lp(K, Ki):
 def test_lp_and_replicated_transport_agree(monkeypatch, K, Ki):
     problem, _ = make_problem(61 + Ki, n=3, K=K, sizes=(Ki, K, 1), m=3)
     a, info_a = wasserstein_barycenter(**problem, n_support=K, rng=0)
-    monkeypatch.setattr(wasserstein, "REPLICATE_MAX", 1)
+    monkeypatch.setattr(transport, "REPLICATE_MAX", 1)
     b, info_b = wasserstein_barycenter(**problem, n_support=K, rng=0)
     np.testing.assert_allclose(a, b, rtol=0, atol=1e-10)
     np.testing.assert_allclose(info_a.objective, info_b.objective, rtol=1e-12)
@@ -545,16 +555,18 @@ def test_semidefinite_metrics_and_zero_weights():
 
 def test_seeded_runs_are_reproducible_bit_for_bit():
     problem, K = make_problem(91, K=16, bimodal=True)
-    a, ia = wasserstein_barycenter(**problem, n_support=K, rng=123, restarts=3)
-    b, ib = wasserstein_barycenter(**problem, n_support=K, rng=123, restarts=3)
-    c, ic = wasserstein_barycenter(**problem, n_support=K, rng=np.random.default_rng(123), restarts=3)
+    a, ia = wasserstein_barycenter(**problem, n_support=K, rng=123, restarts=3, method="descent")
+    b, ib = wasserstein_barycenter(**problem, n_support=K, rng=123, restarts=3, method="descent")
+    c, ic = wasserstein_barycenter(
+        **problem, n_support=K, rng=np.random.default_rng(123), restarts=3, method="descent"
+    )
     for X, info in ((b, ib), (c, ic)):
         np.testing.assert_array_equal(X, a)
         assert info.objective_history == ia.objective_history
         assert info.iterations == ia.iterations and info.restart == ia.restart
         for u, v in zip(info.assignments, ia.assignments, strict=True):
             np.testing.assert_array_equal(u, v)
-    _, other = wasserstein_barycenter(**problem, n_support=K, rng=124, restarts=3)
+    _, other = wasserstein_barycenter(**problem, n_support=K, rng=124, restarts=3, method="descent")
     assert other.objective_history[0] != ia.objective_history[0]
     assert isinstance(ia, BarycenterInfo) and isinstance(ia.objective, float)
 
@@ -753,18 +765,18 @@ def test_assignment_kernel_on_the_barycenter_costs_equals_scipy():
     problem, K = make_problem(7, n=7, K=32, sizes=(32, 32, 1, 1), m=3)
     problem["samples"][0] = problem["samples"][0] + 50.0  # far targets: large row and column constants
     calls = []
-    original = wasserstein._assign
+    original = barycenter_problem.assign
 
     def spy(C, duals=None, warm=False):
         calls.append((C.copy(), duals.copy() if duals is not None else None, warm))
         return original(C, duals, warm)
 
-    wasserstein._assign = spy
+    barycenter_problem.assign = spy
     try:
         for seed in range(5):
-            wasserstein_barycenter(**problem, n_support=K, rng=seed, max_iter=6)
+            wasserstein_barycenter(**problem, n_support=K, rng=seed, max_iter=6, method="descent")
     finally:
-        wasserstein._assign = original
+        barycenter_problem.assign = original
     assert any(warm for _, _, warm in calls) and len(calls) > 20
     for C, duals, warm in calls:
         s = np.empty(K, dtype=np.int64)
@@ -803,7 +815,7 @@ def test_tied_costs_in_the_barycenter_match_scipy_bit_for_bit():
     problem["samples"][1][5] = problem["samples"][1][2]  # a repeated sample
     init = np.repeat(np.random.default_rng(2).normal(size=(K // 2, 4)), 2, axis=0)  # support points in pairs
     deferred = []
-    original = wasserstein.assignment_kernel
+    original = transport.assignment_kernel
 
     def spy(C, col4row, duals, warm, defer_ties):
         status = original(C, col4row, duals, warm, defer_ties)
@@ -816,11 +828,11 @@ def test_tied_costs_in_the_barycenter_match_scipy_bit_for_bit():
 
     results = []
     for kernel in (spy, scipy_kernel):
-        wasserstein.assignment_kernel = kernel
+        transport.assignment_kernel = kernel
         try:
             results.append(wasserstein_barycenter(**problem, n_support=K, rng=1, max_iter=20, init=init))
         finally:
-            wasserstein.assignment_kernel = original
+            transport.assignment_kernel = original
     assert any(deferred)
     (a, info_a), (b, info_b) = results
     np.testing.assert_array_equal(a, b)
