@@ -4,7 +4,8 @@ The flow always has, in this order: ``target_rmp`` (the tool position), ``axis_t
 asks for an orientation), ``cspace_target_rmp`` (posture: the start configuration), ``joint_limit_rmp``,
 ``joint_velocity_cap_rmp``, ``damping_rmp``, ``collision_rmp`` (only with obstacles) and
 ``self_collision_rmp``; then ``detour_rmp`` (only with obstacles, when the resolver is stochastic or the
-scenario has a ``[leaves.detour_rmp]`` table). ``[leaves.NAME]`` tables override their parameters.
+scenario has a ``[leaves.detour_rmp]`` table) and ``body_detour_rmp`` (only with obstacles and a
+``[leaves.body_detour_rmp]`` table). ``[leaves.NAME]`` tables override their parameters.
 """
 
 from __future__ import annotations
@@ -94,13 +95,15 @@ class Setup:
     q0: np.ndarray | None = None
     resolver_name: str = "deterministic"
     detour_leaf: object | None = None
+    body_detour_leaf: object | None = None
 
     def set_goal(self, index: int) -> None:
         """Point the target leaves at goal ``index``; a goal without orientation keeps the previous one."""
         goal = self.goals[index]
         self.target_leaf.set_target(goal.position)
-        if self.detour_leaf is not None:
-            self.detour_leaf.set_target(goal.position)
+        for proposal in (self.detour_leaf, self.body_detour_leaf):
+            if proposal is not None:
+                proposal.set_target(goal.position)
         if self.orientation_leaf is not None and goal.has_orientation:
             if goal.rotation is not None:
                 self.orientation_leaf.set_target(rotation=goal.rotation)
@@ -192,6 +195,12 @@ def build_flow(scenario: Scenario, *, resolver: str | None = None, seed: int | N
             scenario, "detour_rmp", leaves.Detour, robot.ee_frame, goals[0].position, obstacles, seed=seed
         )
         flow.add(detour_leaf)
+    body_detour_leaf = None
+    if obstacles and "body_detour_rmp" in scenario.leaves:
+        body_detour_leaf = _leaf(
+            scenario, "body_detour_rmp", leaves.BodyDetour, goals[0].position, obstacles, seed=seed + 1
+        )
+        flow.add(body_detour_leaf)
     motions = {i: ObstacleMotion.of(spec) for i, spec in enumerate(scenario.obstacles) if spec.motion}
     return Setup(
         scenario=scenario,
@@ -201,6 +210,7 @@ def build_flow(scenario: Scenario, *, resolver: str | None = None, seed: int | N
         orientation_leaf=orientation_leaf,
         collision_leaf=collision_leaf,
         detour_leaf=detour_leaf,
+        body_detour_leaf=body_detour_leaf,
         goals=goals,
         obstacles=obstacles,
         motions=motions,

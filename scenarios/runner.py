@@ -193,8 +193,9 @@ def run_scenario(
                     obstacles[i] = obstacles[i].moved(motion.position(t), motion.velocity(t))
                     sim.set_obstacle(i, obstacles[i])
                 setup.collision_leaf.update(obstacles)
-                if setup.detour_leaf is not None:
-                    setup.detour_leaf.update(obstacles)
+                for proposal in (setup.detour_leaf, setup.body_detour_leaf):
+                    if proposal is not None:
+                        proposal.update(obstacles)
             q, v = sim.q, sim.v
             start = time.perf_counter_ns()
             qdd = flow.step(q, v)

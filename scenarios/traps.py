@@ -1,6 +1,7 @@
 """Trap suites: the target sits behind a wall on the straight path, and the methods compared on them.
 
-``traps`` (registered in :data:`scenarios.suite.GENERATORS`) alternates two kinds, both on the Panda:
+``traps`` (registered in :data:`scenarios.suite.GENERATORS`) alternates two kinds, on any arm
+(``--robot``; the dimensions scale with the arm's geometry, :func:`arm_frame`; Panda-sized below):
 
 - *symmetric* (even ``i``): a wall (a thin box, half width 0.15-0.17 m) stands across the straight path from
   the start tool position to the target, which sits 0.15-0.18 m behind it; both ways around are open;
@@ -13,71 +14,121 @@ control spheres at the start is drawn again.
 
 :data:`METHODS` are the ways of resolving them that ``rmp bench suite traps --compare`` reports: the
 deterministic resolver; the same exploration (the :class:`~rmp.leaves.Detour` leaf's bimodal proposal) sampled
-once per step with no barycenter; a deterministic detour that always turns the same way; and the Wasserstein
-resolver with each output rule.
+once per step with no barycenter; a deterministic detour that always turns the same way; the Wasserstein
+resolver with each output rule; and two variants of the proposals: the tool's four ways (over and under too)
+and the body points' proposals (:class:`~rmp.leaves.BodyDetour`).
 """
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from rmp.geometry import Box
+from scenarios.obstacles import rpy_matrix
+from scenarios.reach import reach_estimate
 from scenarios.schema import Scenario
-from scenarios.suite import generator, start_clearance
+from scenarios.suite import _robot_geometry, generator, start_clearance
 
-#: method name -> (resolver, resolver parameters, detour_rmp overrides or None for no detour leaf)
+#: method name -> (resolver, resolver parameters, proposal leaf tables: name -> overrides, or None for none)
 METHODS: dict[str, tuple[str, dict, dict | None]] = {
     "deterministic": ("deterministic", {}, None),
-    "noise-no-barycenter": ("sampled", {}, {}),
-    "fixed-side-detour": ("deterministic", {}, {"side": 1}),
-    "wasserstein-mean": ("wasserstein", {"output": "mean"}, {}),
-    "wasserstein-sample": ("wasserstein", {"output": "sample"}, {}),
-    "wasserstein-mode": ("wasserstein", {"output": "mode"}, {}),
+    "noise-no-barycenter": ("sampled", {}, {"detour_rmp": {}}),
+    "fixed-side-detour": ("deterministic", {}, {"detour_rmp": {"side": 1}}),
+    "wasserstein-mean": ("wasserstein", {"output": "mean"}, {"detour_rmp": {}}),
+    "wasserstein-sample": ("wasserstein", {"output": "sample"}, {"detour_rmp": {}}),
+    "wasserstein-mode": ("wasserstein", {"output": "mode"}, {"detour_rmp": {}}),
+    "wasserstein-sample-4way": ("wasserstein", {"output": "sample"}, {"detour_rmp": {"ways": 4}}),
+    "wasserstein-sample-body": (
+        "wasserstein",
+        {"output": "sample"},
+        {"detour_rmp": {}, "body_detour_rmp": {"ways": 2}},
+    ),
 }
 
+#: the proposal leaves that :func:`with_method` sets per method
+PROPOSALS = ("detour_rmp", "body_detour_rmp")
 
-def trap_geometry(seed: int, i: int):
-    """Boxes ``[(center, half_extents), ...]``, the target, the kind and the closed side of trap ``i``.
 
-    For the closed side, +1 = +y.
+#: Panda-sized trap dimensions [m] (the unit ``ell = 1``); every arm scales them by its own unit.
+REFERENCE_REMAINING_REACH_M = 0.747
+
+
+@functools.cache
+def arm_frame(robot: str) -> tuple[np.ndarray, np.ndarray, float]:
+    """Home tool position ``p0`` (3,), horizontal heading ``h`` (3,) and length unit ``ell`` of an arm.
+
+    ``h`` is the horizontal direction from the base axis to the tool at the home configuration; ``ell``
+    blends 1 and the arm's remaining reach from there, ``D = reach - |p0 - shoulder|``
+    (:func:`scenarios.reach.reach_estimate`), relative to the Panda's: ``ell = (1 + D / 0.747) / 2``.
+    Nothing in it names an arm.
+    """
+    p0 = _robot_geometry(robot)[0]
+    shoulder, reach = reach_estimate(robot)
+    h = np.array([p0[0], p0[1], 0.0])
+    h = h / np.linalg.norm(h) if np.linalg.norm(h) > 1e-6 else np.array([1.0, 0.0, 0.0])
+    remaining = max(reach - float(np.linalg.norm(p0 - shoulder)), 0.0)
+    return p0, h, 0.5 * (1.0 + remaining / REFERENCE_REMAINING_REACH_M)
+
+
+def trap_geometry(seed: int, i: int, robot: str = "panda"):
+    """Boxes ``[(center, half_extents, yaw), ...]``, the target, the kind and the closed side of trap ``i``.
+
+    In the arm's frame of :func:`arm_frame` (``p0``, heading ``h``, side axis ``s = z x h``, unit ``ell``):
+    the wall's centre sits ``(0.153..0.213) ell`` beyond ``p0`` along ``h``, ``(0.047..0.127) ell`` below it
+    and ``+-0.04 ell`` sideways; half width ``(0.15..0.17) ell``, half height ``(0.16..0.22) ell``, thickness
+    0.03 m; the target ``(0.15..0.18) ell`` behind the wall. The side wall runs from the wall's end back to
+    ``0.107 ell`` behind ``p0`` (shorter, down to ``0.05 ell`` before ``p0``, when draws touch the arm's
+    control spheres at the start). For the closed side, +1 = the ``+s`` side.
     """
     rng = np.random.default_rng([seed, i])
+    p0, h, ell = arm_frame(robot)
+    side = np.cross([0.0, 0.0, 1.0], h)
+    yaw = float(np.arctan2(h[1], h[0]))
     kind = "symmetric" if i % 2 == 0 else "asymmetric"
     closed = (1 if (i // 2) % 2 else -1) if kind == "asymmetric" else 0
-    for _ in range(100):
-        wx, wy, wz = rng.uniform(0.46, 0.52), rng.uniform(-0.04, 0.04), rng.uniform(0.36, 0.44)
-        hw, hz = rng.uniform(0.15, 0.17), rng.uniform(0.16, 0.22)
-        boxes = [([wx, wy, wz], [0.015, hw, hz])]
-        target = [wx + rng.uniform(0.15, 0.18), wy + rng.uniform(-0.03, 0.03), wz + rng.uniform(-0.04, 0.04)]
+    for attempt in range(100):
+        ahead, lateral, below = rng.uniform(0.153, 0.213), rng.uniform(-0.04, 0.04), rng.uniform(0.047, 0.127)
+        hw, hz = rng.uniform(0.15, 0.17) * ell, rng.uniform(0.16, 0.22) * ell
+        wall = p0 + ell * (ahead * h + lateral * side - below * np.array([0.0, 0.0, 1.0]))
+        boxes = [(wall, np.array([0.015, hw, hz]), yaw)]
+        behind, shift, lift = rng.uniform(0.15, 0.18), rng.uniform(-0.03, 0.03), rng.uniform(-0.04, 0.04)
+        target = wall + ell * (behind * h + shift * side + lift * np.array([0.0, 0.0, 1.0]))
         if closed:
-            length = wx - 0.2
-            boxes.append(([wx - length / 2, wy + closed * (hw - 0.015), wz], [length / 2, 0.015, hz]))
-        if start_clearance("panda", [Box(c, h) for c, h in boxes]) >= 0.02:
-            return boxes, np.array(target), kind, closed
-    raise RuntimeError(f"no trap geometry clear of the robot for seed {seed}, scenario {i}")
+            # back to a little behind the home tool position; shorter after draws that touch the arm
+            back = max(0.107 * (1.0 - attempt / 40.0), -0.05) * ell
+            length = float((wall - p0) @ h) + back
+            center = wall - 0.5 * length * h + closed * (hw - 0.015) * side
+            boxes.append((center, np.array([0.5 * length, 0.015, hz]), yaw))
+        primitives = [Box(c, e, rotation=rpy_matrix((0.0, 0.0, y))) for c, e, y in boxes]
+        if start_clearance(robot, primitives) >= 0.02:
+            return boxes, target, kind, closed
+    raise RuntimeError(f"no trap geometry clear of {robot} for seed {seed}, scenario {i}")
 
 
 @generator("traps")
 def traps(n: int, seed: int = 0, robot: str = "panda") -> list[Scenario]:
-    """Symmetric and asymmetric trap scenarios (see the module docstring); Panda only."""
+    """Symmetric and asymmetric trap scenarios for ``robot`` (see the module docstring)."""
     out = []
     for i in range(n):
-        boxes, target, kind, closed = trap_geometry(seed, i)
-        side = {0: "", 1: ", +y side closed", -1: ", -y side closed"}[closed]
+        boxes, target, kind, closed = trap_geometry(seed, i, robot)
+        side = {0: "", 1: ", +s side closed", -1: ", -s side closed"}[closed]
         out.append(
             Scenario.model_validate(
                 {
-                    "name": f"trap-{seed}-{i}",
-                    "description": f"{kind} trap {i} of seed {seed}{side}",
-                    "robot": "panda",
+                    "name": f"trap-{robot}-{seed}-{i}",
+                    "description": f"{kind} trap {i} of seed {seed} for {robot}{side}",
+                    "robot": robot,
                     "targets": [{"position": np.round(target, 4).tolist()}],
                     "obstacles": [
                         {
                             "type": "box",
                             "center": np.round(c, 4).tolist(),
-                            "half_extents": np.round(h, 4).tolist(),
+                            "half_extents": np.round(e, 4).tolist(),
+                            "rpy": [0.0, 0.0, round(y, 6)],
                         }
-                        for c, h in boxes
+                        for c, e, y in boxes
                     ],
                     "duration_s": 5.0,
                     "seed": seed + i,
@@ -90,10 +141,10 @@ def traps(n: int, seed: int = 0, robot: str = "panda") -> list[Scenario]:
 
 def with_method(scenario: Scenario, method: str) -> Scenario:
     """``scenario`` set up for one of :data:`METHODS` (resolver, its parameters, the detour leaf)."""
-    resolver, params, detour = METHODS[method]
-    leaves = {k: v for k, v in scenario.leaves.items() if k != "detour_rmp"}
-    if detour is not None:
-        leaves["detour_rmp"] = dict(detour)
+    resolver, params, proposals = METHODS[method]
+    leaves = {k: v for k, v in scenario.leaves.items() if k not in PROPOSALS}
+    for name, overrides in (proposals or {}).items():
+        leaves[name] = dict(overrides)
     return scenario.model_copy(
         update={"resolver": resolver, "resolver_params": dict(params), "leaves": leaves}
     )

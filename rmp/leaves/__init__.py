@@ -4,6 +4,7 @@
 """
 
 from rmp.leaves.base import Leaf, LeafTerms
+from rmp.leaves.body_detour import BodyDetour
 from rmp.leaves.collision import CollisionAvoidance, DistancePolicy
 from rmp.leaves.cspace import CSpaceTarget
 from rmp.leaves.damping import Damping
@@ -27,11 +28,13 @@ LEAVES = {
         CollisionAvoidance,
         SelfCollisionAvoidance,
         Detour,
+        BodyDetour,
     )
 }
 
 __all__ = [
     "LEAVES",
+    "BodyDetour",
     "CSpaceTarget",
     "CollisionAvoidance",
     "Damping",

@@ -1,6 +1,6 @@
 """Detour leaf (``detour_rmp``).
 
-Near an obstacle that blocks the way to the target, propose both ways around.
+Near an obstacle that blocks the way to the target, propose the ways around (left, right, over, under).
 """
 
 from __future__ import annotations
@@ -14,34 +14,32 @@ from rmp.errors import InvalidGain, ShapeError
 from rmp.geometry.obstacle_set import ObstacleSet
 from rmp.geometry.primitives import Primitive
 from rmp.leaves.base import Leaf
+from rmp.leaves.proposals import blocked, open_ways, ways_around
 from rmp.maps.frame_position import FramePosition
 
 
 class Detour(Leaf):
-    r"""A bimodal proposal of tangential accelerations that goes around a blocking obstacle.
+    r"""A multimodal proposal of accelerations that goes around a blocking obstacle.
 
-    Task map: the frame position ``x`` (3,) (:class:`rmp.maps.FramePosition`). With ``g`` the unit direction
-    to the target, ``u`` the ``up`` axis and ``r = (g x u) / |g x u|`` the sideways axis, side
-    ``sigma in {+1, -1}`` moves along ``sigma r``, slid along the nearest obstacle's surface (normal ``n``):
-    ``t_sigma = d / |d|`` with ``d = sigma r - min(sigma r . n, 0) n``; a side whose slid direction is shorter
-    than ``min_slide`` (it would push into the obstacle) cannot be taken.
+    Task map: the frame position ``x`` (3,) (:class:`rmp.maps.FramePosition`). The ways around (left, right,
+    over, under relative to the goal direction, slid along the nearest obstacle's surface; labels ``0..3``)
+    and when each is open are those of :mod:`rmp.leaves.proposals` (``ways = 2`` keeps left and right only):
 
     - *active* only while the straight segment from ``x`` toward the target (its first ``activation_distance``
       [m]) passes closer than ``clearance`` [m] to an obstacle; otherwise the policy returns ``None`` and the
       leaf contributes nothing;
-    - a side is *open* unless a probe from ``x`` along ``t_sigma`` (length ``probe_length`` [m]) comes to an
-      obstacle closer than half the tool's present clearance (a side wall closing that way);
+    - a way is *open* unless a probe along it (``probe_length`` [m]) comes closer to an obstacle than
+      ``probe_ratio`` times the tool's present clearance or dips below ``floor`` [m];
     - accelerations: ``K = n_samples`` samples ``y_k = (k_t - k_d t_k . x_dot) t_k + s eps_k``, ``t_k`` the
-      direction of sample ``k``'s side, split evenly between the open sides (labels: ``0`` for ``sigma = +1``,
-      ``1`` for ``sigma = -1``: a label names the same side from step to step), ``k_t = accel_gain``
-      [m/s^2], ``k_d = accel_d_gain`` [1/s], ``eps_k ~ N(0, I)`` from a generator seeded by ``seed``,
-      ``s = sample_std`` [m/s^2];
-    - metric ``M = mu mean_sigma t_sigma t_sigma^T`` over the open sides (``mu = metric_scalar``).
+      direction of sample ``k``'s way, split evenly between the open ways (``Samples.labels`` = the way's
+      label), ``k_t = accel_gain`` [m/s^2], ``k_d = accel_d_gain`` [1/s], ``eps_k ~ N(0, I)`` from a
+      generator seeded by ``seed``, ``s = sample_std`` [m/s^2];
+    - metric ``M = mu mean_w t_w t_w^T`` over the open ways (``mu = metric_scalar``).
 
-    With ``side = +1`` or ``side = -1`` the leaf is deterministic instead: it always turns that way (the Dirac
-    at ``(k_t - k_d t . x_dot) t`` with ``t = t_side``), whatever the probes say. Deterministic resolvers see
-    the samples' mean, which nearly vanishes when both sides are open: only a stochastic resolver makes use of
-    the two modes.
+    With ``side = +1`` (left) or ``side = -1`` (right) the leaf is deterministic instead: it always turns
+    that way (the Dirac at ``(k_t - k_d t . x_dot) t``), whatever the probes say. Deterministic resolvers see
+    the samples' mean, which nearly vanishes when opposite ways are open: only a stochastic resolver makes use
+    of the modes.
     """
 
     name = "detour_rmp"
@@ -52,9 +50,12 @@ class Detour(Leaf):
         "activation_distance": 0.3,
         "clearance": 0.04,
         "probe_length": 0.3,
+        "probe_ratio": 0.5,
+        "floor": 0.0,
         "sample_std": 3.0,
         "n_samples": 32,
         "side": 0,
+        "ways": 2,
         "min_slide": 0.3,
     }
 
@@ -71,7 +72,11 @@ class Detour(Leaf):
         super().__init__(FramePosition(frame), weight, **params)
         if self.side not in (-1, 0, 1):
             raise InvalidGain(
-                f"{self.name}: side must be -1, 0 (both ways, stochastic) or +1; got {self.side!r}"
+                f"{self.name}: side must be -1, 0 (every way, stochastic) or +1; got {self.side!r}"
+            )
+        if self.ways not in (2, 4):
+            raise InvalidGain(
+                f"{self.name}: ways must be 2 (left, right) or 4 (and over, under); got {self.ways!r}"
             )
         if int(self.n_samples) < 2:
             raise InvalidGain(f"{self.name}: n_samples must be >= 2, got {self.n_samples}")
@@ -93,60 +98,35 @@ class Detour(Leaf):
         """Replace the obstacles."""
         self.obstacles = ObstacleSet(obstacles)
 
-    def _clearance(self, points: np.ndarray) -> np.ndarray:
-        return self.obstacles.distances(points).min(axis=1)
-
-    def _directions(self, x: np.ndarray, g: np.ndarray) -> dict[int, np.ndarray]:
-        """Unit direction of each side ``sigma`` that can be taken from ``x`` (see the class docstring)."""
-        reference = np.cross(g, self.up)
-        if np.linalg.norm(reference) < 1e-6:
-            reference = np.cross(g, [1.0, 0.0, 0.0])
-        reference /= np.linalg.norm(reference)
-        phi = self.obstacles.distances(x[None])[0]
-        nearest = np.array([int(np.argmin(phi))])
-        normal = self.obstacles.terms(x[None], nearest, np.zeros((1, 3)))[0][0]
-        out = {}
-        for sigma in (1, -1):
-            d = sigma * reference
-            into = float(d @ normal)
-            if into < 0.0:  # slide along the surface instead of pushing into it
-                d = d - into * normal
-            norm = float(np.linalg.norm(d))
-            if norm >= self.min_slide:
-                out[sigma] = d / norm
-        return out
-
     def policy(self, x: np.ndarray, xd: np.ndarray):
-        """Samples around both (open) ways, or ``None`` when nothing blocks the way."""
+        """Samples around the open ways, or ``None`` when nothing blocks the way."""
         self.open_sides = ()
-        d = self.target - x
-        dist = float(np.linalg.norm(d))
-        if len(self.obstacles) == 0 or dist < 1e-6:
+        if len(self.obstacles) == 0:
             return None
-        g = d / dist
-        ahead = x + np.linspace(0.0, min(dist, self.activation_distance), 12)[:, None] * g
-        if self._clearance(ahead).min() >= self.clearance:
+        stuck, g, _ = blocked(x[None], self.target, self.obstacles, self.activation_distance, self.clearance)
+        if not stuck[0]:
             return None
-        directions = self._directions(x, g)
+        T, ok = ways_around(x[None], g, self.obstacles, self.up, self.min_slide)
+        T, ok = T[0], ok[0]
+        ok[self.ways :] = False
         if self.side:
-            sides = (self.side,) if self.side in directions else ()
+            way = 0 if self.side > 0 else 1
+            ways = (way,) if ok[way] else ()
         else:
-            here = max(float(self._clearance(x[None])[0]), 0.0)
-            steps = np.linspace(0.0, self.probe_length, 10)[1:, None]
-            sides = tuple(
-                s for s, t in directions.items() if self._clearance(x + steps * t).min() >= 0.5 * here
-            )
-        self.open_sides = sides
-        if not sides:
+            opened = open_ways(
+                x[None], T[None], ok[None], self.obstacles, self.probe_length, self.probe_ratio, self.floor
+            )[0]
+            ways = tuple(int(w) for w in np.flatnonzero(opened))
+        self.open_sides = ways
+        if not ways:
             return None
-        M = sum(np.outer(directions[s], directions[s]) for s in sides) * (self.metric_scalar / len(sides))
+        M = sum(np.outer(T[w], T[w]) for w in ways) * (self.metric_scalar / len(ways))
         if self.side:
-            t = directions[self.side]
+            t = T[ways[0]]
             return self.accel_gain * t - self.accel_d_gain * float(t @ xd) * t, M
         K = int(self.n_samples)
-        labels = np.arange(K) % len(sides)
-        t = np.array([directions[s] for s in sides])[labels]  # (K, 3)
+        labels = np.array(ways)[np.arange(K) % len(ways)]
+        t = T[labels]  # (K, 3)
         y = t * (self.accel_gain - self.accel_d_gain * (t @ xd))[:, None]
         y += self.sample_std * self.rng.standard_normal((K, 3))
-        signs = np.array(sides)[labels]
-        return Samples(y, np.where(signs > 0, 0, 1)), M
+        return Samples(y, labels), M

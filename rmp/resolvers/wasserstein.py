@@ -14,6 +14,9 @@ from rmp.resolvers.base import Problem
 
 OUTPUTS = ("mode", "sample", "mean")
 
+#: Joint mode keys combine the labels (``0 <= label < LABEL_BASE``) of several leaves as digits.
+LABEL_BASE = 1 << 16
+
 
 @functools.lru_cache(maxsize=8)
 def _identity(n: int) -> np.ndarray:
@@ -42,10 +45,11 @@ class Wasserstein:
     - ``"mean"``: the support mean; it equals the deterministic resolve of the leaves' sample means;
     - ``"sample"``: one support point, the nearest in the metric ``A`` to the previous command (a seeded
       random one at the first stochastic step), so the command stays consistent over time;
-    - ``"mode"`` (default): support points are grouped by the mode label (``Samples.labels``) of the sample
-      they were matched to in the first labelled leaf; the chosen mode is kept until it vanishes from the
-      support or that leaf switches off, and the mean of its support points is applied (a seeded random mode
-      is chosen when a new one is needed). Without labelled leaves this is the mean.
+    - ``"mode"`` (default): support points are grouped by the mode labels (``Samples.labels``) of the
+      samples they were matched to in every labelled leaf (the tuple of labels); the chosen mode is kept
+      until it vanishes from the support or the set of labelled leaves changes, and the mean of its support
+      points is applied (a seeded random mode is chosen when a new one is needed). Without labelled leaves
+      this is the mean.
 
     Without any stochastic leaf the command is the deterministic resolve. The command's norm is clamped to
     ``max_accel`` [rad/s^2] and a non-finite result raises :class:`~rmp.errors.NonFiniteError`.
@@ -93,7 +97,7 @@ class Wasserstein:
         self.previous: np.ndarray | None = None
         self.support: np.ndarray | None = None
         self.info: BarycenterInfo | None = None
-        self.mode: tuple[int, int] | None = None  # (leaf position, label)
+        self.mode: tuple[tuple[int, ...], int] | None = None  # (labelled leaves, joint label key)
         self._signature: tuple | None = None
 
     def bind(self, robot) -> None:
@@ -178,17 +182,22 @@ class Wasserstein:
                 delta = support - self.previous
                 k = int(np.argmin(np.einsum("ki,ij,kj->k", delta, A, delta)))
             return support[k].copy()
-        # "mode": labels of the first labelled stochastic leaf
+        # "mode": the joint labels of every labelled stochastic leaf
+        keys, leaves = None, []
         for position, ((leaf_index, _), leaf_labels) in enumerate(zip(stochastic, labels, strict=True)):
             if leaf_labels is None:
                 continue
-            point_labels = leaf_labels[info.assignments[position]]
-            present = np.unique(point_labels)
-            if self.mode is None or self.mode[0] != leaf_index or self.mode[1] not in present:
-                self.mode = (leaf_index, int(present[self.rng.integers(len(present))]))
-            return support[point_labels == self.mode[1]].mean(axis=0)
-        self.mode = None
-        return support.mean(axis=0)
+            point_labels = np.asarray(leaf_labels)[info.assignments[position]].astype(np.int64)
+            keys = point_labels if keys is None else keys * LABEL_BASE + point_labels
+            leaves.append(leaf_index)
+        if keys is None:
+            self.mode = None
+            return support.mean(axis=0)
+        present = np.unique(keys)
+        signature = tuple(leaves)
+        if self.mode is None or self.mode[0] != signature or self.mode[1] not in present:
+            self.mode = (signature, int(present[self.rng.integers(len(present))]))
+        return support[keys == self.mode[1]].mean(axis=0)
 
     def __repr__(self) -> str:
         return f"Wasserstein(n_samples={self.n_samples}, output={self.output!r}, seed={self.seed})"

@@ -72,6 +72,7 @@ def run(args: argparse.Namespace) -> int:
     numbers = {
         "suite": args.name,
         "seed": args.seed,
+        "robot": args.robot,
         "resolver": args.resolver or "deterministic",
         **aggregate(rows),
     }
@@ -114,20 +115,21 @@ def _compare(args: argparse.Namespace, scenarios) -> int:
             {"method": method, **aggregate(rows), **{f"success_rate_{k}": v for k, v in by_kind.items()}}
         )
     if args.json:
-        print(json.dumps(jsonable({"suite": args.name, "seed": args.seed, "methods": table})))
+        report = {"suite": args.name, "seed": args.seed, "robot": args.robot, "methods": table}
+        print(json.dumps(jsonable(report)))
         return EXIT_OK
 
     def fmt(value, scale=1.0, digits=1):
         return "n/a" if value is None else f"{value * scale:.{digits}f}"
 
-    print(f"suite {args.name} (seed {args.seed}, {len(scenarios)} scenarios)")
+    print(f"suite {args.name} (seed {args.seed}, robot {args.robot}, {len(scenarios)} scenarios)")
     print(
-        f"{'method':<22}{'success %':>10}{'sym %':>8}{'asym %':>8}"
+        f"{'method':<26}{'success %':>10}{'sym %':>8}{'asym %':>8}"
         f"{'collide %':>10}{'min clear mm':>13}{'median t s':>11}"
     )
     for row in table:
         print(
-            f"{row['method']:<22}{fmt(row['success_rate'], 100):>10}"
+            f"{row['method']:<26}{fmt(row['success_rate'], 100):>10}"
             f"{fmt(row.get('success_rate_symmetric'), 100):>8}"
             f"{fmt(row.get('success_rate_asymmetric'), 100):>8}{fmt(row['collision_rate'], 100):>10}"
             f"{fmt(row['min_clearance_m'], 1000):>13}{fmt(row['median_time_to_target_s'], 1, 2):>11}"

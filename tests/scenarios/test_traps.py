@@ -21,6 +21,21 @@ def test_trap_generator_is_deterministic_and_alternates_kinds():
     assert generate("traps", 6, seed=4)[0].model_dump() != a[0].model_dump()
 
 
+@pytest.mark.parametrize("arm", ["ur5", "xarm7"])
+def test_traps_are_generated_for_any_arm_from_its_geometry(arm):
+    from scenarios.build import build_flow
+    from scenarios.suite import start_clearance
+
+    panda, other = generate("traps", 4, seed=5), generate("traps", 4, seed=5, robot=arm)
+    assert all(s.robot == arm for s in other)
+    for a, b in zip(panda, other, strict=True):
+        assert a.tags == b.tags and len(a.obstacles) == len(b.obstacles)
+        assert a.targets[0].position != b.targets[0].position  # placed from the arm's own geometry
+    for scenario in other:
+        setup = build_flow(scenario)
+        assert start_clearance(arm, setup.obstacles) >= 0.02
+
+
 def test_methods_set_resolver_and_detour():
     scenario = generate("traps", 1)[0]
     assert "detour_rmp" not in with_method(scenario, "deterministic").leaves
@@ -44,6 +59,7 @@ def test_wasserstein_escapes_the_builtin_trap_where_deterministic_stalls(capsys)
 def test_compare_reports_every_method(capsys):
     assert main(["bench", "suite", "traps", "--n", "2", "--compare", "--json", "--workers", "2"]) == 0
     report = json.loads(capsys.readouterr().out)
+    assert report["suite"] == "traps" and report["robot"] == "panda"
     assert [row["method"] for row in report["methods"]] == list(METHODS)
     by_method = {row["method"]: row for row in report["methods"]}
     assert by_method["deterministic"]["success_rate_symmetric"] == 0.0

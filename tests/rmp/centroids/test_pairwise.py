@@ -141,6 +141,7 @@ def test_unknown_method_lists_the_valid_ones():
 def test_textbook_case_never_worse_than_pot(seed):
     """Identity maps and metrics: ours (exact) <= POT's free_support_barycenter, scored by one objective."""
     import ot  # a test dependency (the test extra)
+
     rng = np.random.default_rng(seed)
     K, d = 12, 2
     measures = [rng.normal(size=(K, d)) + 3.0 * rng.normal(size=d) for _ in range(2)]
