@@ -245,5 +245,6 @@ def aggregate(rows: Sequence[dict]) -> dict:
     }
 
 
-# the traps generator registers itself in GENERATORS
+# the traps and clutter generators register themselves in GENERATORS
+import scenarios.clutter  # noqa: E402, F401
 import scenarios.traps  # noqa: E402, F401
