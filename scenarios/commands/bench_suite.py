@@ -32,8 +32,8 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--compare",
         action="store_true",
-        help="run every method of scenarios.traps.METHODS (resolver and detour leaf) on the suite and print "
-        "one row per method (ignores --resolver); meant for the traps suite",
+        help="run every method of scenarios.traps.METHODS (resolver, proposal leaves) on the suite, print "
+        "one row per method (ignores --resolver); meant for the traps and clutter suites",
     )
     parser.set_defaults(func=run)
 
