@@ -101,7 +101,7 @@ def _compare(args: argparse.Namespace, scenarios) -> int:
     from scenarios.suite import aggregate, run_suite
     from scenarios.traps import METHODS, with_method
 
-    table = []
+    table, outcomes = [], {}
     for method in METHODS:
         rows = run_suite(
             [with_method(s, method) for s in scenarios], workers=args.workers, progress=not args.json
@@ -111,11 +111,13 @@ def _compare(args: argparse.Namespace, scenarios) -> int:
             subset = [r for r, s in zip(rows, scenarios, strict=True) if kind in s.tags]
             if subset:
                 by_kind[kind] = aggregate(subset)["success_rate"]
+        outcomes[method] = [bool(r["success"]) for r in rows]
         table.append(
             {"method": method, **aggregate(rows), **{f"success_rate_{k}": v for k, v in by_kind.items()}}
         )
+    report = {"suite": args.name, "seed": args.seed, "robot": args.robot, "methods": table}
+    _planner(report, scenarios, outcomes)
     if args.json:
-        report = {"suite": args.name, "seed": args.seed, "robot": args.robot, "methods": table}
         print(json.dumps(jsonable(report)))
         return EXIT_OK
 
@@ -127,7 +129,17 @@ def _compare(args: argparse.Namespace, scenarios) -> int:
         f"{'method':<26}{'success %':>10}{'sym %':>8}{'asym %':>8}"
         f"{'collide %':>10}{'min clear mm':>13}{'median t s':>11}"
     )
+    planner = report.get("planner")
+    if planner is not None:
+        print(
+            f"rrt-connect: success {fmt(planner['success_rate'], 100)} %, median planning time "
+            f"{fmt(planner['median_planning_time_s'], 1, 2)} s, median path length "
+            f"{fmt(planner['median_path_length_rad'], 1, 2)} rad"
+        )
+        print(f"planner succeeds, every reactive method fails: {', '.join(report['planner_only']) or 'none'}")
     for row in table:
+        if row is planner:
+            continue
         print(
             f"{row['method']:<26}{fmt(row['success_rate'], 100):>10}"
             f"{fmt(row.get('success_rate_symmetric'), 100):>8}"
@@ -135,3 +147,27 @@ def _compare(args: argparse.Namespace, scenarios) -> int:
             f"{fmt(row['min_clearance_m'], 1000):>13}{fmt(row['median_time_to_target_s'], 1, 2):>11}"
         )
     return EXIT_OK
+
+
+def _planner(report: dict, scenarios, outcomes: dict[str, list[bool]]) -> None:
+    """Add the ``rrt-connect`` row, ``feasible_rate`` (traps) and ``planner_only`` to a compare report.
+
+    ``report["planner"]`` is the row (also appended to ``methods``); ``planner_only`` lists the scenarios the
+    planner solves and every reactive method fails. Without OMPL the row is skipped with a message on stderr.
+    """
+    from scenarios import planner
+
+    if not planner.available():
+        print(f"rrt-connect row skipped: {planner.INSTALL_HINT}", file=sys.stderr)
+        return
+    row, results = planner.planner_rows(scenarios)
+    report["planner"] = row
+    report["methods"].append(row)
+    report["planner_only"] = [
+        r["name"]
+        for i, r in enumerate(results)
+        if r["success"] and not any(done[i] for done in outcomes.values())
+    ]
+    if report["suite"] == "traps":
+        for method_row in report["methods"]:
+            method_row["feasible_rate"] = row["success_rate"]

@@ -60,11 +60,11 @@ def test_compare_reports_every_method(capsys):
     assert main(["bench", "suite", "traps", "--n", "2", "--compare", "--json", "--workers", "2"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["suite"] == "traps" and report["robot"] == "panda"
-    assert [row["method"] for row in report["methods"]] == list(METHODS)
+    assert [row["method"] for row in report["methods"]] == [*METHODS, "rrt-connect"]
     by_method = {row["method"]: row for row in report["methods"]}
     assert by_method["deterministic"]["success_rate_symmetric"] == 0.0
     assert by_method["wasserstein-mode"]["success_rate_symmetric"] == 1.0
-    assert all(row["collision_rate"] == 0.0 for row in report["methods"])
+    assert all(row["collision_rate"] == 0.0 for row in report["methods"] if row["method"] in METHODS)
 
 
 def test_builtin_trap_accepts_wasserstein_parameters(tmp_path):
