@@ -7,7 +7,10 @@ Cases:
   (N = 5 is the headline case; the obstacle sweep gives the cost per added obstacle);
 - ``wasserstein_S``: ``reach_avoid`` with 5 obstacles where S leaves are stochastic (exploration noise on the
   tool target, a second target on the wrist, a tool-axis target and the posture), resolved by
-  :class:`rmp.Wasserstein` with K samples (the ``obstacles`` column of those rows holds K).
+  :class:`rmp.Wasserstein` with K samples (the ``obstacles`` column of those rows holds K);
+- ``suite_METHOD``: the flow the trap and clutter suites run for a Wasserstein method of
+  :data:`scenarios.traps.METHODS` (every leaf of the scenario and its proposal leaves) on a trap scenario,
+  from states near the wall where the proposals are active (``obstacles`` holds K).
 
 States are drawn once (seeded) around the home pose, and each timed call steps through them, so caches see
 realistic variation. Times are per call, from ``time.perf_counter_ns``, after a warm-up.
@@ -129,3 +132,40 @@ def run(calls: int = 2000, resolvers: Iterable[str] = tuple(RESOLVER_FACTORIES),
                 lambda i, f=flow: f.step(qs[i % n], vs[i % n]), max(calls // 10, 50), warmup=20
             )
             yield BenchRow(f"wasserstein_{stochastic}", "wasserstein", samples, *stats)
+    for method in SUITE_METHODS:
+        flow, sq, sv = suite_flow(method)
+        m = len(sq)
+        stats = time_calls(
+            lambda i, f=flow, a=sq, b=sv, c=m: f.step(a[i % c], b[i % c]), max(calls // 10, 50), warmup=20
+        )
+        yield BenchRow(f"suite_{method}", "wasserstein", flow.resolver.n_samples, *stats)
+
+
+SUITE_METHODS = ("wasserstein-sample", "wasserstein-sample-body")
+
+
+def suite_flow(method: str):
+    """The flow of trap scenario 0 (seed 0, Panda) set up for ``method``, and states where it is active.
+
+    The states are those where the tool detour proposes (the tool driven toward the wall by the flow itself,
+    from home); the home state when it never does.
+    """
+    from scenarios.build import build_flow
+    from scenarios.suite import generate
+    from scenarios.traps import with_method
+
+    setup = build_flow(with_method(generate("traps", 1, 0)[0], method))
+    flow, robot = setup.flow, setup.robot
+    q, v, qs, vs = robot.home.copy(), np.zeros(robot.nv), [], []
+    for _ in range(4000):
+        qdd = flow.step(q, v)
+        if setup.detour_leaf.last is not None and setup.detour_leaf.last.distribution is not None:
+            qs.append(q.copy())
+            vs.append(v.copy())
+            if len(qs) == 64:
+                break
+        v = v + qdd * 1e-3
+        q = q + v * 1e-3
+    if not qs:
+        qs, vs = [robot.home], [np.zeros(robot.nv)]
+    return flow, np.array(qs), np.array(vs)

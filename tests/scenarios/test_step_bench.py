@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 from scenarios.cli import main
-from scenarios.step_bench import OBSTACLE_COUNTS, SAMPLE_COUNTS, STOCHASTIC_COUNTS
+from scenarios.step_bench import OBSTACLE_COUNTS, SAMPLE_COUNTS, STOCHASTIC_COUNTS, SUITE_METHODS
 
 
 def test_bench_step_json_lists_every_case(capsys):
@@ -19,6 +19,7 @@ def test_bench_step_json_lists_every_case(capsys):
         assert ("reach", resolver, 0) in cases
         assert {("reach_avoid", resolver, n) for n in OBSTACLE_COUNTS} <= cases
     assert {(f"wasserstein_{s}", "wasserstein", k) for s in STOCHASTIC_COUNTS for k in SAMPLE_COUNTS} <= cases
+    assert {(f"suite_{m}", "wasserstein", 32) for m in SUITE_METHODS} <= cases
 
 
 def test_bench_step_rejects_too_few_calls(capsys):
