@@ -72,6 +72,7 @@ def test_leaf_registry_uses_production_names():
         "collision_rmp",
         "self_collision_rmp",
         "detour_rmp",
+        "body_detour_rmp",
     }
 
 

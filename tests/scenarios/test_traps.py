@@ -82,3 +82,16 @@ def test_builtin_trap_accepts_wasserstein_parameters(tmp_path):
     assert main(["run", str(path), "--json"]) in (0, 1)
     path.write_text(path.read_text().replace('output = "sample"', 'output = "sideways"'))
     assert main(["check", str(path)]) == 2
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("index", [1, 2], ids=["asymmetric", "symmetric"])
+def test_a_generated_trap_the_deterministic_fails_and_wasserstein_solves(index):
+    from scenarios.runner import run_scenario
+
+    scenario = generate("traps", index + 1, seed=4242)[index]
+    assert scenario.tags[-1] == ("asymmetric" if index % 2 else "symmetric")
+    stalled = run_scenario(with_method(scenario, "deterministic")).metrics
+    escaped = run_scenario(with_method(scenario, "wasserstein-sample")).metrics
+    assert not stalled["success"] and stalled["collisions"] == 0
+    assert escaped["success"] and escaped["collisions"] == 0
