@@ -60,7 +60,7 @@ def test_aggregate():
 
 def test_bench_suite_bad_input(capsys):
     assert main(["bench", "suite", "nope"]) == 2
-    assert "valid suites: reach-avoid" in capsys.readouterr().err
+    assert "valid suites: clutter, reach-avoid, traps" in capsys.readouterr().err
     assert main(["bench", "suite", "reach-avoid", "--n", "0"]) == 2
 
 
