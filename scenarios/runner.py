@@ -227,8 +227,9 @@ def run_scenario(
                     truth.move(i, obstacles[i])
                 if not scenario.cameras:
                     setup.collision_leaf.update(obstacles)
-                if setup.detour_leaf is not None and not scenario.cameras:
-                    setup.detour_leaf.update(obstacles)
+                for proposal in (setup.detour_leaf, setup.body_detour_leaf):
+                    if proposal is not None and not scenario.cameras:
+                        proposal.update(obstacles)
             if scenario.cameras:  # the flow sees the obstacles only through the cameras' clouds
                 cameras = cameras or DepthCameras(sim.model, scenario.cameras)
                 if cameras.due(t):

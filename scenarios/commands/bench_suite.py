@@ -41,8 +41,8 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--compare",
         action="store_true",
-        help="run every method of scenarios.traps.METHODS (resolver and detour leaf) on the suite and print "
-        "one row per method (ignores --resolver); meant for the traps suite",
+        help="run every method of scenarios.traps.METHODS (resolver, proposal leaves) on the suite, print "
+        "one row per method (ignores --resolver); meant for the traps and clutter suites",
     )
     parser.add_argument(
         "--actuation",
@@ -254,7 +254,7 @@ def _compare(args: argparse.Namespace, scenarios, all_rows: list[dict]) -> int:
     from scenarios.suite import aggregate
     from scenarios.traps import METHODS
 
-    table = []
+    table, outcomes = [], {}
     for method in METHODS:
         rows = sorted((r for r in all_rows if r["method"] == method), key=lambda r: r["index"])
         by_kind = {}
@@ -262,26 +262,63 @@ def _compare(args: argparse.Namespace, scenarios, all_rows: list[dict]) -> int:
             subset = [r for r, s in zip(rows, scenarios, strict=True) if kind in s.tags]
             if subset:
                 by_kind[kind] = aggregate(subset)["success_rate"]
+        outcomes[method] = [bool(r["success"]) for r in rows]
         table.append(
             {"method": method, **aggregate(rows), **{f"success_rate_{k}": v for k, v in by_kind.items()}}
         )
+    report = {"suite": args.name, "seed": args.seed, "robot": args.robot, "methods": table}
+    _planner(report, scenarios, outcomes)
     if args.json:
-        print(json.dumps(jsonable({"suite": args.name, "seed": args.seed, "methods": table})))
+        print(json.dumps(jsonable(report)))
         return EXIT_OK
 
     def fmt(value, scale=1.0, digits=1):
         return "n/a" if value is None else f"{value * scale:.{digits}f}"
 
-    print(f"suite {args.name} (seed {args.seed}, {len(scenarios)} scenarios)")
+    print(f"suite {args.name} (seed {args.seed}, robot {args.robot}, {len(scenarios)} scenarios)")
     print(
-        f"{'method':<22}{'success %':>10}{'sym %':>8}{'asym %':>8}"
+        f"{'method':<26}{'success %':>10}{'sym %':>8}{'asym %':>8}"
         f"{'collide %':>10}{'min clear mm':>13}{'median t s':>11}"
     )
-    for row in table:
+    planner = report.get("planner")
+    if planner is not None:
         print(
-            f"{row['method']:<22}{fmt(row['success_rate'], 100):>10}"
+            f"rrt-connect: success {fmt(planner['success_rate'], 100)} %, median planning time "
+            f"{fmt(planner['median_planning_time_s'], 1, 2)} s, median path length "
+            f"{fmt(planner['median_path_length_rad'], 1, 2)} rad"
+        )
+        print(f"planner succeeds, every reactive method fails: {', '.join(report['planner_only']) or 'none'}")
+    for row in table:
+        if row is planner:
+            continue
+        print(
+            f"{row['method']:<26}{fmt(row['success_rate'], 100):>10}"
             f"{fmt(row.get('success_rate_symmetric'), 100):>8}"
             f"{fmt(row.get('success_rate_asymmetric'), 100):>8}{fmt(row['collision_rate'], 100):>10}"
             f"{fmt(row['min_clearance_m'], 1000):>13}{fmt(row['median_time_to_target_s'], 1, 2):>11}"
         )
     return EXIT_OK
+
+
+def _planner(report: dict, scenarios, outcomes: dict[str, list[bool]]) -> None:
+    """Add the ``rrt-connect`` row, ``feasible_rate`` (traps) and ``planner_only`` to a compare report.
+
+    ``report["planner"]`` is the row (also appended to ``methods``); ``planner_only`` lists the scenarios the
+    planner solves and every reactive method fails. Without OMPL the row is skipped with a message on stderr.
+    """
+    from scenarios import planner
+
+    if not planner.available():
+        print(f"rrt-connect row skipped: {planner.INSTALL_HINT}", file=sys.stderr)
+        return
+    row, results = planner.planner_rows(scenarios)
+    report["planner"] = row
+    report["methods"].append(row)
+    report["planner_only"] = [
+        r["name"]
+        for i, r in enumerate(results)
+        if r["success"] and not any(done[i] for done in outcomes.values())
+    ]
+    if report["suite"] == "traps":
+        for method_row in report["methods"]:
+            method_row["feasible_rate"] = row["success_rate"]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 from scenarios.cli import main
-from scenarios.step_bench import OBSTACLE_COUNTS, SAMPLE_COUNTS, STOCHASTIC_COUNTS
+from scenarios.step_bench import OBSTACLE_COUNTS, SAMPLE_COUNTS, STOCHASTIC_COUNTS, SUITE_METHODS
 
 
 def test_bench_step_json_lists_every_case(capsys):
@@ -21,8 +21,14 @@ def test_bench_step_json_lists_every_case(capsys):
         assert ("reach", resolver, 0) in cases
         assert {("reach_node", resolver, 0), ("reach_node_fd", resolver, 0)} <= cases
         assert {("reach_avoid", resolver, n) for n in OBSTACLE_COUNTS} <= cases
-    stochastic = {(row["case"], row["obstacles"], row["samples"]) for row in rows if "samples" in row}
+    stochastic = {
+        (row["case"], row["obstacles"], row["samples"])
+        for row in rows
+        if row["case"].startswith("wasserstein_")
+    }
     assert {(f"wasserstein_{s}", 5, k) for s in STOCHASTIC_COUNTS for k in SAMPLE_COUNTS} == stochastic
+    suite = {(row["case"], row["samples"]) for row in rows if row["case"].startswith("suite_")}
+    assert {(f"suite_{m}", 32) for m in SUITE_METHODS} == suite
 
 
 def test_bench_step_rejects_too_few_calls(capsys):
