@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def test_rows_equal_the_printed_summary_and_a_rerun_skips(tmp_path, capsys):
     pd = pytest.importorskip("pandas")
-    duckdb = pytest.importorskip("duckdb")
+    duckdb = pytest.importorskip("duckdb")  # pandas, duckdb and polars all read the table as it is
     out = tmp_path / "results.parquet"
     argv = ["bench", "suite", "reach-avoid", "--workers", "2", "--out", str(out), "--json"]
     assert main([*argv, "--n", "3"]) == 0
@@ -46,6 +46,9 @@ def test_rows_equal_the_printed_summary_and_a_rerun_skips(tmp_path, capsys):
     assert printed["median_control_step_us"] == pytest.approx(frame["control_step_us_median"].median())
     ((count, successes),) = duckdb.sql(f"select count(*), sum(success::int) from '{out}'").fetchall()
     assert (count, successes) == (5, int(frame["success"].sum()))
+    polars = pytest.importorskip("polars").read_parquet(out)
+    assert polars.height == 5 and int(polars["success"].sum()) == int(frame["success"].sum())
+    assert sorted(polars["run_id"].to_list()) == sorted(frame["run_id"])
     assert not (tmp_path / "results.parquet.parts").exists()  # consolidated and cleaned up
 
 
