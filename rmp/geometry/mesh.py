@@ -24,6 +24,7 @@ import numpy as np
 
 from rmp.errors import GeometryFileError, InvalidGain, ShapeError
 from rmp.geometry import sdf_kernels
+from rmp.geometry.field import DistanceField
 from rmp.geometry.primitives import _positive, _rotation, _vector
 
 MESH_EXTENSIONS = (".stl", ".obj", ".ply")
@@ -100,7 +101,7 @@ def is_closed(faces: np.ndarray) -> bool:
     return bool(np.all(counts % 2 == 0))
 
 
-class Mesh:
+class Mesh(DistanceField):
     """A triangle mesh obstacle in world coordinates [m] (see the module docstring).
 
     Args:
@@ -224,13 +225,6 @@ class Mesh:
             curvature,
             tangents,
         )
-
-    def distances(self, points) -> np.ndarray:
-        """Signed distances (P,) [m] of ``points`` (P, 3) by the grid."""
-        points = np.ascontiguousarray(points, dtype=float).reshape(-1, 3)
-        phi, normals = np.empty(len(points)), np.empty((len(points), 3))
-        self.field_query(points, phi, normals, np.empty(len(points)))
-        return phi
 
     def components(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """The pieces ``(vertices, faces)`` of the mesh (e.g. one per board of a shelf).

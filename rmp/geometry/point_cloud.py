@@ -22,13 +22,14 @@ import numpy as np
 
 from rmp.errors import GeometryFileError, NonFiniteError, ShapeError
 from rmp.geometry import cloud_kernels
+from rmp.geometry.field import DistanceField
 from rmp.geometry.primitives import _positive
 
 MAX_CELLS = 2_000_000
 POINT_EXTENSIONS = (".npy", ".ply")
 
 
-class PointCloud:
+class PointCloud(DistanceField):
     """A point-cloud obstacle (see the module docstring).
 
     Args:
@@ -114,13 +115,6 @@ class PointCloud:
             normals,
             curvature,
         )
-
-    def distances(self, points) -> np.ndarray:
-        """Signed distances (P,) [m] of ``points`` (P, 3) to the cloud (nearest point minus ``radius``)."""
-        points = np.ascontiguousarray(points, dtype=float).reshape(-1, 3)
-        phi, normals = np.empty(len(points)), np.empty((len(points), 3))
-        self.field_query(points, phi, normals, np.empty(len(points)))
-        return phi
 
     @classmethod
     def from_depth(
