@@ -67,8 +67,10 @@ def servo_gains(
 class PositionSimulator(Simulator):
     """A :class:`~scenarios.sim.Simulator` whose joints are position/velocity servos (module docstring).
 
+    ``robot``, ``obstacles``, ``moving``, ``physics_dt``, ``control_dt`` and ``floor`` are as for
+    :class:`~scenarios.sim.Simulator`.
+
     Args:
-        robot, obstacles, moving, physics_dt, control_dt, floor: as for :class:`~scenarios.sim.Simulator`.
         q0: configuration the gains are scaled at (default ``robot.home``).
         bandwidth_hz: servo bandwidth [Hz].
         damping_ratio: servo damping ratio.
