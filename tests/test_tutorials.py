@@ -1,4 +1,9 @@
-"""The tutorials stay true: every Python block of ``docs/tutorials`` runs, and does what the text says."""
+"""The documentation stays true: every code block of every page under ``docs/`` runs, in order, here.
+
+``tests/docs/pages.py`` says how each kind of block runs. This file runs every page (one test each) and
+checks what the text around the blocks says they do (the tool stays above the table, the arm reaches
+the target, ...), and keeps the tree tutorial's named examples under test as before.
+"""
 
 from __future__ import annotations
 
@@ -6,42 +11,85 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pytest
+
+from tests.docs import pages
 
 ROOT = Path(__file__).resolve().parents[1]
 TREE = (ROOT / "docs" / "tutorials" / "tree.md").read_text()
+PAGES = pages.pages()
 
 
-def blocks(text: str) -> dict[str, str]:
+def named(text: str) -> dict[str, str]:
     """Every ``python`` block after a ``<!-- name -->`` marker, by name."""
     return dict(re.findall(r"<!-- ([\w-]+) -->\s*```python\n(.*?)```", text, re.S))
 
 
-def test_every_python_block_of_the_tree_tutorial_is_run_here():
-    assert TREE.count("```python") == len(blocks(TREE)) == 4
+def test_every_block_of_every_page_runs_or_says_why_not():
+    found = [block for page in PAGES for block in pages.blocks(page)]
+    assert [p for block in found for p in pages.problems(block)] == []
+    runnable = [b for b in found if b.lang not in pages.OUTPUT]
+    skipped = [b for b in runnable if b.no_run is not None]
+    assert len(runnable) > 60 and len(skipped) <= 6, [b.where for b in skipped]
+    assert {"tutorials/tree.md", "tutorials/custom-leaf.md", "tutorials/ray.md"} <= {b.page for b in found}
 
 
-def test_each_example_is_under_25_lines():
+def test_the_set_up_commands_are_the_readme_s_and_ci_runs_the_test_command():
+    readme = (ROOT / "README.md").read_text()
+    shown = [b.body.strip() for b in pages.blocks(pages.DOCS / "getting-started.md") if b.lang == "bash"]
+    commands = re.findall(r"```bash\n(.*?)\n```", readme, re.S)[:2]
+    assert commands == shown[:2]
+    assert "pip install -e ." in commands[0] and "rmp run box_reach" in commands[0]
+    assert commands[1] in (ROOT / ".ci" / "run").read_text()  # CI runs the test command, exactly
+
+
+@pytest.mark.parametrize(
+    "page",
+    [pytest.param(p, marks=[pytest.mark.slow] if pages.is_slow(p) else [], id=str(p.relative_to(pages.DOCS))) for p in PAGES],
+)
+def test_page_runs(page, tmp_path, capsys):
+    namespace, ran = pages.run_page(page, tmp_path)
+    assert ran > 0
+    check = CHECKS.get(str(page.relative_to(pages.DOCS)))
+    if check is not None:
+        check(namespace, tmp_path, capsys.readouterr().out)
+
+
+def check_custom_leaf(ns, folder, out):
+    assert ns["lowest"]["without"] < 0.03 < 0.1 < ns["lowest"]["with"]  # the leaf keeps the tool up
+
+
+def check_tree(ns, folder, out):
+    assert "└─ tool_height (node, 1-D)" in out
+    assert 0.01 < float(ns["height"].last.x[0, 0]) < 0.05  # "about 3 cm" above the tilted top
+    assert out.rstrip().endswith(": ok)")  # the node check passes
+
+
+def check_robot_loop(ns, folder, out):
+    assert ns["cmd"].status == "ok"
+    assert np.linalg.norm(ns["driver"].sim.ee_pose()[0] - ns["target"]) < 0.01
+
+
+def check_suites(ns, folder, out):
+    assert (folder / "results.parquet").exists() and "panda" in out
+
+
+CHECKS = {
+    "tutorials/custom-leaf.md": check_custom_leaf,
+    "tutorials/tree.md": check_tree,
+    "tutorials/robot-loop.md": check_robot_loop,
+    "tutorials/suites.md": check_suites,
+}
+
+
+def test_each_tree_example_is_under_25_lines():
     for name in ("tree-table", "tree-pole"):
-        assert len(blocks(TREE)[name].splitlines()) < 25
-
-
-def run(namespace: dict, name: str) -> None:
-    exec(compile(blocks(TREE)[name], f"tree.md:{name}", "exec"), namespace)
-
-
-def test_tilted_table(capsys):
-    namespace: dict = {}
-    run(namespace, "tree-table")
-    assert "└─ tool_height (node, 1-D)" in capsys.readouterr().out
-    run(namespace, "tree-run")
-    height = float(namespace["height"].last.x[0, 0])
-    assert f"height above the table: {height:.3f} m" in capsys.readouterr().out
-    assert 0.01 < height < 0.05  # held above the table, near the barrier's margin ("about 3 cm")
+        assert len(named(TREE)[name].splitlines()) < 25
 
 
 def test_angle_around_a_pole_drives_a_circle(capsys):
     namespace: dict = {}
-    run(namespace, "tree-pole")
+    exec(compile(named(TREE)["tree-pole"], "tree.md:tree-pole", "exec"), namespace)
     flow, robot = namespace["flow"], namespace["robot"]
     angle, radius = namespace["angle"], namespace["radius"]
     q, v = robot.home.copy(), np.zeros(robot.nv)
@@ -62,7 +110,7 @@ def test_angle_around_a_pole_drives_a_circle(capsys):
     for row in ("└─ offset (node, 2-D)", "├─ angle (node, 1-D)", "│  └─ spin", "└─ on_circle"):
         assert row in printed
     capsys.readouterr()
-    run(namespace, "tree-check")
+    exec(compile(named(TREE)["tree-check"], "tree.md:tree-check", "exec"), namespace)
     out = capsys.readouterr().out
     assert out.startswith("NodeCheck('angle'") and out.rstrip().endswith(": ok)")
     assert "NodeCheck('angle', 1 task(s): J " in TREE  # the tutorial shows what it prints
