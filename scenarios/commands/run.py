@@ -14,7 +14,7 @@ from pathlib import Path
 
 from scenarios.errors import ScenarioError
 from scenarios.output import jsonable
-from scenarios.robot_source import label
+from scenarios.robot_source import label, load_robot
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
 
@@ -117,7 +117,6 @@ def _observers(args: argparse.Namespace) -> list:
 
 def run(args: argparse.Namespace) -> int:
     """Validate, simulate, report; return the exit status (see module docstring)."""
-    import robots
     from scenarios.build import build_flow
     from scenarios.rmpflow_config import read_config, with_config
     from scenarios.schema import load_scenario
@@ -127,7 +126,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         scenario = load_scenario(args.scenario, check_robot=False)
         check_scenario(scenario, _label(args.scenario), resolver=args.resolver)
-        config, config_problems = read_config(args.config, robots.load(scenario.robot))
+        config, config_problems = read_config(args.config, load_robot(scenario.robot))
         if config_problems:
             return _bad([*config_problems, *problems])
         scenario = with_config(scenario, config, args.resolver)

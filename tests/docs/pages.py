@@ -7,7 +7,7 @@ A page's fenced blocks are, by language:
   allowed); ``rmp ...`` runs through :func:`scenarios.cli.main` and ``python -m MODULE ...`` as that
   module's ``__main__``, each expected to exit 0, or with the status a trailing ``# exit N`` names.
   Sizes are made small (:data:`SMALL`: ``--n 1000`` runs 2 scenarios), so a page runs in seconds;
-- ``toml`` / ``yaml`` / ``json``: a file the page's commands use, written to the working folder under
+- ``toml`` / ``yaml`` / ``json`` / ``xml``: a file the page's commands use, written to the working folder under
   the name of a ``<!-- file: NAME -->`` comment right above the block;
 - ``text``: what a command or a block prints; shown, not run. Marked ``<!-- output -->``, it must be
   exactly what the block before it printed.
@@ -37,7 +37,7 @@ NOT_RUN = ("reference", "gallery", "hooks")
 
 PYTHON = {"python", "py"}
 SHELL = {"bash", "console", "sh", "shell"}
-FILES = {"toml", "yaml", "yml", "json"}
+FILES = {"toml", "yaml", "yml", "json", "xml"}
 OUTPUT = {"text"}
 #: Options whose values are made at most this small when a page's commands run.
 SMALL = {"--n": 2, "--trials": 2, "--calls": 20}
@@ -114,7 +114,7 @@ def problems(block: Block) -> list[str]:
         return []
     if block.lang in FILES:
         return [] if block.file else [f"{block.where}: a {block.lang} block needs <!-- file: NAME --> above it"]
-    return [f"{block.where}: block language {block.lang!r} is not one of python, bash, console, toml, yaml, text"]
+    return [f"{block.where}: block language {block.lang!r} is not one of python, bash, console, toml, yaml, json, xml, text"]
 
 
 def commands(body: str) -> list[tuple[list[str], int]]:
