@@ -66,8 +66,8 @@ def check_tree(ns, folder, out):
 
 
 def check_robot_loop(ns, folder, out):
-    assert ns["cmd"].status == "ok"
-    assert np.linalg.norm(ns["driver"].sim.ee_pose()[0] - ns["target"]) < 0.01
+    assert ns["error"] < 0.01  # the driver loop took the position-controlled arm to the target
+    assert ns["cmd"].status == "invalid" and np.isfinite(ns["cmd"].q).all()  # a NaN sample brakes
 
 
 def check_suites(ns, folder, out):

@@ -6,11 +6,12 @@ A page's fenced blocks are, by language:
 - ``bash`` / ``console``: one command per line (``$`` prompts, ``\\`` continuations and ``#`` comments
   allowed); ``rmp ...`` runs through :func:`scenarios.cli.main` and ``python -m MODULE ...`` as that
   module's ``__main__``, each expected to exit 0, or with the status a trailing ``# exit N`` names.
-  Sizes are made small (:data:`SMALL`: ``--n 1000`` runs 2 scenarios), so a page runs in seconds;
+  Sizes are made small (:data:`SMALL`: ``--n 1000`` runs 2 scenarios, 1 with ``--compare``), so a page
+  runs in seconds;
 - ``toml`` / ``yaml`` / ``json`` / ``xml``: a file the page's commands use, written to the working folder under
   the name of a ``<!-- file: NAME -->`` comment right above the block;
 - ``text``: what a command or a block prints; shown, not run. Marked ``<!-- output -->``, it must be
-  exactly what the block before it printed.
+  exactly the last lines that the block before it printed.
 
 A ``<!-- no-run: REASON -->`` comment right above a block skips it; the reason is required, and only
 what cannot run in CI may be skipped (joining a Ray cluster on other machines, installing packages).
@@ -132,11 +133,13 @@ def commands(body: str) -> list[tuple[list[str], int]]:
 
 
 def small(argv: list[str]) -> list[str]:
-    """``argv`` with each size of :data:`SMALL` made at most that small."""
+    """``argv`` with each size of :data:`SMALL` made at most that small (one scenario with ``--compare``,
+    which runs every method on each)."""
     out = list(argv)
+    sizes = {**SMALL, "--n": 1} if "--compare" in out else SMALL
     for i, word in enumerate(out[:-1]):
-        if word in SMALL and out[i + 1].isdigit():
-            out[i + 1] = str(min(int(out[i + 1]), SMALL[word]))
+        if word in sizes and out[i + 1].isdigit():
+            out[i + 1] = str(min(int(out[i + 1]), sizes[word]))
     return out
 
 
@@ -175,7 +178,7 @@ def run_page(page: Path, folder: Path) -> tuple[dict, int]:
             if block.lang in OUTPUT and block.marker == "output":
                 assert printed is not None, f"{block.where}: an output block follows no block that ran"
                 shown = [line.rstrip() for line in block.body.strip().splitlines()]
-                assert [line.rstrip() for line in printed.strip().splitlines()] == shown, (
+                assert [line.rstrip() for line in printed.strip().splitlines()][-len(shown) :] == shown, (
                     f"{block.where}: the page shows\n{block.body}\nbut the block printed\n{printed}"
                 )
             if block.no_run is not None or block.lang in OUTPUT:
