@@ -18,6 +18,7 @@ from tests.docs import pages
 ROOT = Path(__file__).resolve().parents[1]
 TREE = (ROOT / "docs" / "tutorials" / "tree.md").read_text()
 PAGES = pages.pages()
+RUN = [p for p in PAGES if any(b.lang not in pages.OUTPUT and b.no_run is None for b in pages.blocks(p))]
 
 
 def named(text: str) -> dict[str, str]:
@@ -45,11 +46,16 @@ def test_the_set_up_commands_are_the_readme_s_and_ci_runs_the_test_command():
 
 @pytest.mark.parametrize(
     "page",
-    [pytest.param(p, marks=[pytest.mark.slow] if pages.is_slow(p) else [], id=str(p.relative_to(pages.DOCS))) for p in PAGES],
+    [
+        pytest.param(
+            p, marks=[pytest.mark.slow] if pages.is_slow(p) else [], id=str(p.relative_to(pages.DOCS))
+        )
+        for p in RUN
+    ],
 )
 def test_page_runs(page, tmp_path, capsys):
     namespace, ran = pages.run_page(page, tmp_path)
-    assert ran > 0
+    assert ran == sum(b.lang not in pages.OUTPUT and b.no_run is None for b in pages.blocks(page)) > 0
     check = CHECKS.get(str(page.relative_to(pages.DOCS)))
     if check is not None:
         check(namespace, tmp_path, capsys.readouterr().out)

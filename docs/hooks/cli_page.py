@@ -47,7 +47,14 @@ def markdown() -> str:
         lines += [f"- [`{' '.join(path)}`](#{'-'.join(path)})" for path, _ in found[1:]]
         for path, parser in found:
             parser.prog = " ".join(path)
-            lines += ["", f"## `{' '.join(path)}` {{#{'-'.join(path)}}}", "", "```text", parser.format_help().rstrip(), "```"]
+            lines += [
+                "",
+                f"## `{' '.join(path)}` {{#{'-'.join(path)}}}",
+                "",
+                "```text",
+                parser.format_help().rstrip(),
+                "```",
+            ]
     finally:
         if columns is None:
             del os.environ["COLUMNS"]

@@ -22,7 +22,7 @@ def on_files(files: Files, config) -> Files:
         content = source.read_bytes()
     except (ModuleNotFoundError, FileNotFoundError) as error:
         raise PluginError(
-            f"MathJax is not installed ({error}); install the docs extra: pip install -e \".[docs]\""
+            f'MathJax is not installed ({error}); install the docs extra: pip install -e ".[docs]"'
         ) from error
     files.append(File.generated(config, SCRIPT, content=content))
     return files

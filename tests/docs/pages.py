@@ -43,7 +43,9 @@ OUTPUT = {"text"}
 #: Options whose values are made at most this small when a page's commands run.
 SMALL = {"--n": 2, "--trials": 2, "--calls": 20}
 
-FENCE = re.compile(r"^(?P<indent>[ ]*)```(?P<lang>[\w-]*)[^\n]*\n(?P<body>.*?)^(?P=indent)```[ ]*$", re.M | re.S)
+FENCE = re.compile(
+    r"^(?P<indent>[ ]*)```(?P<lang>[\w-]*)[^\n]*\n(?P<body>.*?)^(?P=indent)```[ ]*$", re.M | re.S
+)
 COMMENT = re.compile(r"<!--\s*(.*?)\s*-->\s*$")
 
 
@@ -114,8 +116,12 @@ def problems(block: Block) -> list[str]:
     if block.lang in PYTHON | SHELL | OUTPUT:
         return []
     if block.lang in FILES:
-        return [] if block.file else [f"{block.where}: a {block.lang} block needs <!-- file: NAME --> above it"]
-    return [f"{block.where}: block language {block.lang!r} is not one of python, bash, console, toml, yaml, json, xml, text"]
+        return (
+            [] if block.file else [f"{block.where}: a {block.lang} block needs <!-- file: NAME --> above it"]
+        )
+    return [
+        f"{block.where}: block language {block.lang!r} is not one of python, bash, console, toml, yaml, json, xml, text"
+    ]
 
 
 def commands(body: str) -> list[tuple[list[str], int]]:
@@ -159,7 +165,9 @@ def run_command(argv: list[str]) -> int:
         finally:
             sys.argv = saved
         return 0
-    raise AssertionError(f"{argv[0]!r}: a shell block runs only rmp and python -m commands (else mark it no-run)")
+    raise AssertionError(
+        f"{argv[0]!r}: a shell block runs only rmp and python -m commands (else mark it no-run)"
+    )
 
 
 def run_page(page: Path, folder: Path) -> tuple[dict, int]:
