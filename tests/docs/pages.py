@@ -8,8 +8,8 @@ A page's fenced blocks are, by language:
   module's ``__main__``, each expected to exit 0, or with the status a trailing ``# exit N`` names.
   Sizes are made small (:data:`SMALL`: ``--n 1000`` runs 2 scenarios, 1 with ``--compare``), so a page
   runs in seconds;
-- ``toml`` / ``yaml`` / ``json`` / ``xml``: a file the page's commands use, written to the working folder under
-  the name of a ``<!-- file: NAME -->`` comment right above the block;
+- ``toml`` / ``yaml`` / ``json`` / ``xml``: a file the page's commands use, written to the working folder
+  under the name of a ``<!-- file: NAME -->`` comment right above the block;
 - ``text``: what a command or a block prints; shown, not run. Marked ``<!-- output -->``, it must be
   exactly the last lines that the block before it printed.
 
@@ -120,7 +120,8 @@ def problems(block: Block) -> list[str]:
             [] if block.file else [f"{block.where}: a {block.lang} block needs <!-- file: NAME --> above it"]
         )
     return [
-        f"{block.where}: block language {block.lang!r} is not one of python, bash, console, toml, yaml, json, xml, text"
+        f"{block.where}: block language {block.lang!r} is not one of "
+        "python, bash, console, toml, yaml, json, xml, text"
     ]
 
 
