@@ -2,6 +2,11 @@ site_name: rmp-centroids
 site_description: Riemannian Motion Policies on Pinocchio and MuJoCo, composed as policy centroids
 docs_dir: docs
 strict: true
+validation:  # every broken link, anchor or page left out of the navigation fails the strict build
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
 exclude_docs: |
   /hooks/
 
@@ -66,6 +71,21 @@ extra_javascript:
 
 nav:
   - Home: index.md
+  - Getting started: getting-started.md
+  - Concepts:
+      - Task maps, leaves, flows, resolvers: concepts.md
+      - Resolvers as policy centroids: centroids.md
+  - Tutorials:
+      - A leaf of your own: tutorials/custom-leaf.md
+      - The RMP tree: tutorials/tree.md
+      - Stochastic leaves: tutorials/stochastic-leaf.md
+      - Robots and your own: tutorials/robots.md
+      - Scenario files: tutorials/scenario-files.md
+      - Meshes, point clouds, cameras: tutorials/obstacles.md
+      - Suites and results tables: tutorials/suites.md
+      - Sweeps on Ray: tutorials/ray.md
+      - Gain tuning and configuration: tutorials/tuning.md
+      - The robot loop: tutorials/robot-loop.md
   - Reference:
       - Command line: reference/cli.md
       - API:
@@ -78,3 +98,4 @@ nav:
           - robots: reference/api/robots.md
           - scenarios: reference/api/scenarios.md
           - viz: reference/api/viz.md
+      - Speed: speed.md

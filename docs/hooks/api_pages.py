@@ -7,6 +7,7 @@ package prefix in :data:`PAGES` (``rmp.kernels.*`` is on the ``rmp`` page, ``rmp
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from mkdocs.structure.files import File, Files
@@ -75,3 +76,14 @@ def on_files(files: Files, config) -> Files:
     for page, members in by_page.items():
         files.append(File.generated(config, f"{FOLDER}/{page}.md", content=markdown(page, members)))
     return files
+
+
+#: A Sphinx cross-reference role left in a rendered docstring, e.g. ``:class:`~rmp.Flow```.
+ROLE = re.compile(r":(?:py:)?(?:mod|class|func|meth|attr|data|exc|obj|const):(<code>)~?")
+
+
+def on_page_content(html: str, page, config, files) -> str:
+    """Drop the Sphinx role names that docstrings use (``:class:``, ``:func:``, ...): keep the code."""
+    if page.file.src_uri.startswith(FOLDER):
+        return ROLE.sub(r"\1", html)
+    return html

@@ -14,7 +14,7 @@ from mkdocs.structure.files import File, Files
 #: Where the page goes, below the docs folder.
 PAGE = "reference/cli.md"
 #: The line width of the rendered help [characters].
-WIDTH = 100
+WIDTH = 86
 
 
 def commands(parser: argparse.ArgumentParser, path: tuple[str, ...] = ("rmp",)):
