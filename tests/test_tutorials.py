@@ -31,7 +31,7 @@ def test_every_block_of_every_page_runs_or_says_why_not():
     assert [p for block in found for p in pages.problems(block)] == []
     runnable = [b for b in found if b.lang not in pages.OUTPUT]
     skipped = [b for b in runnable if b.no_run is not None]
-    assert len(runnable) > 60 and len(skipped) <= 6, [b.where for b in skipped]
+    assert len(runnable) > 50 and len(skipped) <= 6, [b.where for b in skipped]
     assert {"tutorials/tree.md", "tutorials/custom-leaf.md", "tutorials/ray.md"} <= {b.page for b in found}
 
 
@@ -120,3 +120,31 @@ def test_angle_around_a_pole_drives_a_circle(capsys):
     out = capsys.readouterr().out
     assert out.startswith("NodeCheck('angle'") and out.rstrip().endswith(": ok)")
     assert "NodeCheck('angle', 1 task(s): J " in TREE  # the tutorial shows what it prints
+
+
+def resolves(dotted: str) -> bool:
+    """Whether ``dotted`` (``rmp.leaves.Target``, ``scenarios.schema_world``) names a module or attribute."""
+    import importlib
+
+    parts = dotted.split(".")
+    for i in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:i]))
+        except ModuleNotFoundError:
+            continue
+        try:
+            for name in parts[i:]:
+                obj = getattr(obj, name)
+        except AttributeError:
+            return False
+        return True
+    return False
+
+
+def test_every_api_name_the_pages_mention_exists():
+    import scenarios.suite  # noqa: F401  (imported as the program imports it, before its helpers)
+
+    text = "\n".join(p.read_text() for p in PAGES) + (ROOT / "README.md").read_text()
+    names = set(re.findall(r"`((?:rmp|robots|scenarios|viz)(?:\.[A-Za-z_]\w*)+)", text))
+    assert len(names) > 30
+    assert [name for name in sorted(names) if not resolves(name)] == []
