@@ -115,3 +115,23 @@ def test_math_is_served_from_the_site(site):
     assert 'src="../javascripts/mathjax/tex-svg.js"' in html
     assert (site / "javascripts" / "mathjax" / "tex-svg.js").stat().st_size > 1_000_000
     assert html.count('class="arithmatex"') > 10  # the formulas are left for MathJax, as TeX
+
+
+#: What holds formulas (left for MathJax) or code (shown as it is) in a built page.
+KEEPS = re.compile(r'<(span|div) class="arithmatex">.*?</\1>|<pre\b.*?</pre>|<code\b.*?</code>', re.S)
+#: TeX that escaped the math extension (it would show as raw text).
+STRAY_TEX = re.compile(r"\\(?:sum|frac|qquad|lVert|rVert|mathbb|ddot|dot|top|bigl|bigr|min|max|sqrt)\b")
+
+
+def test_every_formula_reaches_mathjax(site):
+    stray = []
+    for path in [
+        site / "concepts" / "index.html",
+        *site.glob("*/index.html"),
+        *site.glob("tutorials/*/index.html"),
+    ]:
+        html = path.read_text()
+        for opening, kind in (("\\[", "div"), ("\\(", "span")):
+            assert html.count(opening) == html.count(f'<{kind} class="arithmatex">{opening}'), (path, opening)
+        stray += [f"{path.relative_to(site)}: {m.group(0)}" for m in STRAY_TEX.finditer(KEEPS.sub("", html))]
+    assert stray == []
