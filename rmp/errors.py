@@ -61,3 +61,7 @@ class GeometryFileError(RmpError, ValueError):
     def __init__(self, path, reason: str):
         self.path, self.reason = str(path), reason
         super().__init__(f"{self.path}: {reason}")
+
+
+class BatchError(RmpError, TypeError):
+    """A flow that :meth:`rmp.Flow.step_batch` cannot batch; the message names what and lists what can."""

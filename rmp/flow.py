@@ -11,9 +11,12 @@ import math
 import numpy as np
 
 from rmp.algebra import Pullback, pullback
+from rmp.batch import step_batch
 from rmp.errors import InvalidGain, NonFiniteError
+from rmp.fused import Plan, Rebuild
 from rmp.kinematics import Kinematics
 from rmp.leaves.base import Leaf
+from rmp.maps.base import EDITS
 from rmp.maps.node import Node
 from rmp.report import FlowReport, LeafReport, consumers, tree
 from rmp.resolvers.base import Problem
@@ -37,6 +40,7 @@ class Flow:
         self.resolver.bind(robot)
         self.leaves: list[Leaf] = []
         self.last_qdd: np.ndarray | None = None
+        self._plan: Plan | None = None
         for leaf in leaves:
             self.add(leaf)
 
@@ -55,6 +59,7 @@ class Flow:
             self._probe(leaf)
         self.leaves.append(leaf)
         self._share()
+        self._plan = None
         return leaf
 
     def _probe(self, leaf: Leaf) -> None:
@@ -84,13 +89,36 @@ class Flow:
         raise InvalidGain(f"no leaf {name!r}; leaves: {', '.join(leaf.name for leaf in self.leaves)}")
 
     def pullback(self, q: np.ndarray, v: np.ndarray) -> Problem:
-        """Compute the kinematics once and return the summed pulled-back root RMP."""
-        self.kinematics.compute(q, v)
-        nv = self.kinematics.nv
-        total = Pullback(np.zeros(nv), np.zeros((nv, nv)))
-        for leaf in self.leaves:
-            leaf.pullback(self.kinematics, total)
-        return Problem(total.f, total.M, self.kinematics.q, self.kinematics.v, self.leaves)
+        """Compute the kinematics once and return the summed pulled-back root RMP.
+
+        With a resolver that needs only the root RMP (``needs_leaf_terms = False``: the deterministic and the
+        constrained ones), the built-in leaves run as one compiled program (:mod:`rmp.fused`), with the
+        same result; each leaf's ``last`` is then computed when read.
+        """
+        kinematics = self.kinematics
+        kinematics.compute(q, v)
+        nv = kinematics.nv
+        f, M = np.zeros(nv), np.zeros((nv, nv))
+        if getattr(self.resolver, "needs_leaf_terms", True):
+            total = Pullback(f, M)
+            for leaf in self.leaves:
+                leaf.pullback(kinematics, total)
+        else:
+            self.plan().pullback(kinematics, f, M)
+        return Problem(f, M, kinematics.q, kinematics.v, self.leaves)
+
+    def plan(self) -> Plan:
+        """The compiled program of the flow's built-in leaves (made on first use, again after an ``add``)."""
+        plan = self._plan
+        if plan is None or plan.edits != EDITS[0]:
+            try:
+                if plan is not None:
+                    plan.refresh()
+            except Rebuild:
+                plan = None
+            if plan is None:
+                plan = self._plan = Plan(self.leaves, self.kinematics)
+        return plan
 
     def step(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Return the joint acceleration ``qdd`` (nv,) [rad/s^2] at state ``(q, v)``.
@@ -106,6 +134,21 @@ class Flow:
             raise NonFiniteError(f"resolver {self.resolver!r} returned a non-finite acceleration")
         self.last_qdd = qdd
         return qdd
+
+    def step_batch(self, Q: np.ndarray, V: np.ndarray) -> np.ndarray:
+        """Return the joint accelerations ``(B, nv)`` [rad/s^2] at ``B`` states ``Q`` (B, nq), ``V`` (B, nv).
+
+        Row ``b`` equals ``step(Q[b], V[b])`` to 1e-12, several times faster per state (one compiled call);
+        the flow's per-step state (``leaf.last``, ``last_qdd``) is left as it was. Built-in leaves and the
+        deterministic and constrained resolvers batch; see :mod:`rmp.batch`.
+
+        Raises:
+            rmp.errors.BatchError: if a leaf, the resolver or the robot cannot batch (the message lists what
+                can).
+            rmp.errors.ShapeError, rmp.errors.NonFiniteError, rmp.errors.SingularError: as :meth:`step`.
+
+        """
+        return step_batch(self, Q, V)
 
     def evaluate(self, q: np.ndarray, v: np.ndarray) -> FlowReport:
         """Per-leaf pulled-back ``(f_i, M_i)``, each leaf's own resolve where defined, and the command.

@@ -1,18 +1,20 @@
-"""One Pinocchio pass per control step, and vectorized point/frame quantities derived from it.
+"""One kinematics pass per control step, and vectorized point/frame quantities derived from it.
 
-:class:`Kinematics` runs ``computeJointJacobiansTimeVariation`` once per ``(q, v)``: it fills the WORLD joint
-Jacobian ``J`` (6 x n, columns ``S_k = (v_k, w_k)``: the spatial twist of joint ``k``'s unit motion at the
-world origin) and its time derivative ``dJ``. Every task quantity of a point ``p`` rigidly attached to joint
-``j`` follows in closed form, for all points at once (``mask[k] = 1`` when joint ``k`` supports ``j``):
+:class:`Kinematics` computes once per ``(q, v)`` the WORLD joint Jacobian ``J`` (6 x n, columns
+``S_k = (v_k, w_k)``: the spatial twist of joint ``k``'s unit motion at the world origin) and its time
+derivative ``dJ`` (Pinocchio's ``computeJointJacobiansTimeVariation``). Every task quantity of a point ``p``
+rigidly attached to joint ``j`` follows in closed form, for all points at once (``mask[k] = 1`` when joint
+``k`` supports ``j``):
 
 - Jacobian: ``J_p[:, k] = mask_k (v_k + w_k x p)``.
 - Velocity: ``p_dot = J_p q_dot``.
 - Curvature: ``Jdot_p q_dot = sum_k mask_k q_dot_k (dv_k + dw_k x p) + omega x p_dot``,
   with ``omega = sum_k mask_k q_dot_k w_k`` the body's angular velocity.
 
-Joint placements (needed for point positions) come from a compiled forward pass over the chain
-(:func:`rmp.kernels.points.joint_placements`), checked against Pinocchio's ``data.oMi`` when the object is
-made; models with other than 1-DoF revolute or prismatic joints read ``data.oMi`` instead. The point formulas
+On a chain of 1-DoF revolute or prismatic joints (every arm here) the joint placements, ``J`` and ``dJ`` come
+from one compiled forward pass (:func:`rmp.kernels.points.chain_kinematics`), checked against Pinocchio's
+``oMi``, ``J`` and ``dJ`` when the object is made; Pinocchio's own data (:attr:`Kinematics.data`) is then
+computed only when asked for. Other models run Pinocchio's pass and read ``data.oMi``. The point formulas
 above are compiled too (:mod:`rmp.kernels.points`).
 """
 
@@ -49,7 +51,8 @@ class Kinematics:
 
     def __init__(self, model: pin.Model):
         self.model = model
-        self.data = model.createData()
+        self._data = model.createData()
+        self._data_fresh = True
         self.nv = model.nv
         # supports[j, k] = 1 when velocity index k moves joint j (joint 0 is the universe).
         self.supports = np.zeros((model.njoints, model.nv))
@@ -59,13 +62,16 @@ class Kinematics:
                 self.supports[joint, idx_v : idx_v + nv] = 1.0
         self.q = np.zeros(model.nq)
         self.v = np.zeros(model.nv)
-        # views of the Pinocchio data's own matrices, which every compute() overwrites in place
-        self.J, self.dJ = self.data.J, self.data.dJ
-        self.Jt, self.dJt = self.J.T, self.dJ.T
         self._q_shape, self._v_shape = (model.nq,), (model.nv,)
         self._placements: np.ndarray | None = None
         self._chain = _chain(model)
         self._T = np.empty((model.njoints, 4, 4))
+        if self._chain is None:  # views of the Pinocchio data's own matrices, which compute() overwrites
+            self.J, self.dJ = self._data.J, self._data.dJ
+            self.Jt, self.dJt = self.J.T, self.dJ.T
+        else:  # compute() writes the compiled chain's Jacobians here
+            self.Jt, self.dJt = np.zeros((model.nv, 6)), np.zeros((model.nv, 6))
+            self.J, self.dJ = self.Jt.T, self.dJt.T
         self.stamp = 0
         self._memo: dict[int, tuple] = {}
 
@@ -86,9 +92,26 @@ class Kinematics:
         if not finite2(q, v):
             raise NonFiniteError(f"state must be finite: q={q}, v={v}")
         self.q, self.v = q, v
-        pin.computeJointJacobiansTimeVariation(self.model, self.data, q, v)  # fills self.J, self.dJ
-        self._placements = None
+        if self._chain is None:
+            pin.computeJointJacobiansTimeVariation(self.model, self._data, q, v)  # fills self.J, self.dJ
+            self._placements = None
+        else:
+            kernels.chain_kinematics(q, v, *self._chain, self._T, self.Jt, self.dJt)
+            self._placements = self._T
+            self._data_fresh = False
         self.stamp = next(_STAMPS)
+
+    @property
+    def data(self) -> pin.Data:
+        """Pinocchio's data at the last :meth:`compute` (``oMi``, ``J``, ``dJ``), for calls into Pinocchio.
+
+        On a chain of 1-DoF joints :meth:`compute` runs the compiled pass only, and this runs Pinocchio's
+        ``computeJointJacobiansTimeVariation`` at the same state when first asked for.
+        """
+        if not self._data_fresh:
+            pin.computeJointJacobiansTimeVariation(self.model, self._data, self.q, self.v)
+            self._data_fresh = True
+        return self._data
 
     def task_state(self, task_map):
         """``task_map.compute(self)``, computed once per step for each map object (identity decides).
@@ -109,11 +132,7 @@ class Kinematics:
         Computed once per step into a buffer that the next step overwrites.
         """
         if self._placements is None:
-            if self._chain is None:
-                self._placements = np.array([placement.homogeneous for placement in self.data.oMi])
-            else:
-                kernels.joint_placements(self.q, *self._chain, self._T)
-                self._placements = self._T
+            self._placements = np.array([placement.homogeneous for placement in self._data.oMi])
         return self._placements
 
     def frame_id(self, name: str) -> int:
@@ -190,7 +209,7 @@ def _chain(model: pin.Model):
     kinds, axes = np.zeros(n, dtype=np.int64), np.zeros((n, 3))
     for j in range(1, n):
         joint = model.joints[j]
-        if joint.nq != 1 or joint.nv != 1:
+        if joint.nq != 1 or joint.nv != 1 or joint.idx_q != joint.idx_v:
             return None
         joint_data = joint.createData()
         joint.calc(joint_data, np.zeros(model.nq))
@@ -211,10 +230,16 @@ def _chain(model: pin.Model):
     rng = np.random.default_rng(0)
     for _ in range(3):
         q = rng.uniform(-np.pi, np.pi, model.nq)
-        pin.forwardKinematics(model, data, q)
-        expected = np.array([placement.homogeneous for placement in data.oMi])
         T = np.empty((model.njoints, 4, 4))
-        kernels.joint_placements(q, *chain, T)
-        if not np.allclose(T, expected, atol=1e-12):
+        v = rng.uniform(-2.0, 2.0, model.nv)
+        pin.computeJointJacobiansTimeVariation(model, data, q, v)
+        expected = np.array([placement.homogeneous for placement in data.oMi])
+        T, Jt, dJt = np.empty((model.njoints, 4, 4)), np.empty((model.nv, 6)), np.empty((model.nv, 6))
+        kernels.chain_kinematics(q, v, *chain, T, Jt, dJt)
+        if not (
+            np.allclose(T, expected, atol=1e-12)
+            and np.allclose(Jt, data.J.T, atol=1e-12)
+            and np.allclose(dJt, data.dJ.T, atol=1e-11)
+        ):
             return None
     return chain

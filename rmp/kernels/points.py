@@ -65,6 +65,56 @@ def joint_placements(q, chain, axes, local, T):
         _compose(T[chain[j, 0]], local[j], X, T[j])
 
 
+@njit
+def joint_jacobians(T, chain, axes, v, Jt, dJt):
+    r"""Write the WORLD joint Jacobian ``Jt`` (nv, 6) and its time derivative ``dJt`` of a 1-DoF chain.
+
+    Column of joint ``j`` (axis ``u = R_j u_j`` in the world, origin ``p_j``): ``S_j = (p_j x u, u)`` for a
+    revolute joint, ``(u, 0)`` for a prismatic one; with the body's spatial velocity at the world origin
+    ``V_j = V_{p(j)} + S_j q_dot_j = (nu, omega)``, ``dS_j = V_j x S_j = (omega x s_v + nu x s_w,
+    omega x s_w)`` (Pinocchio's ``computeJointJacobiansTimeVariation``). ``T`` holds the joint placements
+    (:func:`~rmp.kernels.points.joint_placements`); ``chain`` and ``axes`` are its arguments.
+    """
+    n = chain.shape[0]
+    V = np.zeros((n, 6))
+    for j in range(1, n):
+        k = chain[j, 2]
+        Tj = T[j]
+        a0, a1, a2 = axes[j, 0], axes[j, 1], axes[j, 2]
+        u0 = Tj[0, 0] * a0 + Tj[0, 1] * a1 + Tj[0, 2] * a2
+        u1 = Tj[1, 0] * a0 + Tj[1, 1] * a1 + Tj[1, 2] * a2
+        u2 = Tj[2, 0] * a0 + Tj[2, 1] * a1 + Tj[2, 2] * a2
+        if chain[j, 1] == PRISMATIC:
+            s0, s1, s2, s3, s4, s5 = u0, u1, u2, 0.0, 0.0, 0.0
+        else:
+            p0, p1, p2 = Tj[0, 3], Tj[1, 3], Tj[2, 3]
+            s0, s1, s2 = p1 * u2 - p2 * u1, p2 * u0 - p0 * u2, p0 * u1 - p1 * u0
+            s3, s4, s5 = u0, u1, u2
+        parent = chain[j, 0]
+        vk = v[k]
+        V[j, 0] = V[parent, 0] + s0 * vk
+        V[j, 1] = V[parent, 1] + s1 * vk
+        V[j, 2] = V[parent, 2] + s2 * vk
+        V[j, 3] = V[parent, 3] + s3 * vk
+        V[j, 4] = V[parent, 4] + s4 * vk
+        V[j, 5] = V[parent, 5] + s5 * vk
+        n0, n1, n2, w0, w1, w2 = V[j, 0], V[j, 1], V[j, 2], V[j, 3], V[j, 4], V[j, 5]
+        Jt[k, 0], Jt[k, 1], Jt[k, 2], Jt[k, 3], Jt[k, 4], Jt[k, 5] = s0, s1, s2, s3, s4, s5
+        dJt[k, 0] = w1 * s2 - w2 * s1 + n1 * s5 - n2 * s4
+        dJt[k, 1] = w2 * s0 - w0 * s2 + n2 * s3 - n0 * s5
+        dJt[k, 2] = w0 * s1 - w1 * s0 + n0 * s4 - n1 * s3
+        dJt[k, 3] = w1 * s5 - w2 * s4
+        dJt[k, 4] = w2 * s3 - w0 * s5
+        dJt[k, 5] = w0 * s4 - w1 * s3
+
+
+@njit
+def chain_kinematics(q, v, chain, axes, local, T, Jt, dJt):
+    """:func:`joint_placements` into ``T``, then :func:`joint_jacobians` into ``Jt``, ``dJt`` (nv, 6)."""
+    joint_placements(q, chain, axes, local, T)
+    joint_jacobians(T, chain, axes, v, Jt, dJt)
+
+
 @inline
 def _compose(A, B, C, out):
     """``out = A B C`` for homogeneous transforms (4, 4) (the last rows are ``0 0 0 1``)."""

@@ -27,7 +27,7 @@ from rmp.errors import InvalidGain, NonFiniteError, ShapeError
 from rmp.kernels.checks import finite2
 from rmp.kernels.pullback import accumulate
 from rmp.kinematics import Kinematics
-from rmp.maps.base import TaskMap, TaskState
+from rmp.maps.base import EDITS, TaskMap, TaskState
 from rmp.maps.node import Node
 
 
@@ -87,10 +87,42 @@ class Leaf:
         for key, value in self.params.items():
             setattr(self, key, value)
         self.robot = None
-        self.last: LeafTerms | None = None
+        self._last: LeafTerms | None = None
+        self._last_stamp = 0
+        self._source = None
         self._pullback_into = None
         self._task = self._unbound
         self._trusted = True
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        """Set an attribute; a public one (a parameter, a goal) counts as an edit (:data:`rmp.maps.EDITS`).
+
+        A flow's compiled program repacks an edited leaf's parameters before its next step. Assign new
+        values (``leaf.position = p``, :meth:`set_target`) rather than editing arrays in place.
+        """
+        object.__setattr__(self, name, value)
+        if name[0] != "_":
+            EDITS[0] += 1
+            object.__setattr__(self, "_edited", EDITS[0])
+
+    @property
+    def last(self) -> LeafTerms | None:
+        """The leaf's terms of the last step (``None`` before the first).
+
+        After a compiled flow step (:mod:`rmp.fused`) they are computed when first read.
+        """
+        source = self._source
+        if source is not None and source.stamp > self._last_stamp:
+            kinematics = source.kinematics
+            if kinematics.stamp != source.stamp:
+                kinematics.compute(source.q, source.v)
+            self.evaluate(kinematics)
+            self._last_stamp = max(self._last_stamp, source.stamp)
+        return self._last
+
+    @last.setter
+    def last(self, terms: LeafTerms | None) -> None:
+        self._last = terms
 
     def bind(self, robot, kinematics: Kinematics) -> None:
         """Attach the leaf to a robot (called by :meth:`rmp.Flow.add`)."""
@@ -161,7 +193,7 @@ class Leaf:
                 a = np.array([np.asarray(r[0], dtype=float).reshape(-1) for r in rows])
                 M = np.array([np.asarray(r[1], dtype=float) for r in rows])
                 terms = LeafTerms(task, *self._check(a, M, P, m))
-        self.last = terms
+        self._last, self._last_stamp = terms, kinematics.stamp
         return terms
 
     def _inactive(self, task: TaskState) -> LeafTerms:

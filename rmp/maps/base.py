@@ -8,6 +8,16 @@ import numpy as np
 
 from rmp.kinematics import Kinematics
 
+#: edits of leaf parameters and obstacles so far (one counter for the process): a compiled flow program
+#: (:mod:`rmp.fused`) repacks its parameters when it moved; :func:`edited` moves it.
+EDITS = [0]
+
+
+def edited() -> int:
+    """Count one edit and return its number (objects keep it as their ``_edited`` stamp)."""
+    EDITS[0] += 1
+    return EDITS[0]
+
 
 class TaskState(NamedTuple):
     """Task coordinates of ``P`` stacked tasks of dimension ``m`` at one ``(q, q_dot)``.

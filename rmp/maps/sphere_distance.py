@@ -12,7 +12,7 @@ from rmp.geometry.primitives import Primitive
 from rmp.kernels.jit import njit
 from rmp.kernels.points import attached_positions, point_terms_into
 from rmp.kinematics import Kinematics
-from rmp.maps.base import TaskState, empty_state
+from rmp.maps.base import TaskState, edited, empty_state
 from rmp.maps.field_distance import FieldTerms, field_rows, is_field
 
 
@@ -50,6 +50,7 @@ class SphereObstacleDistance:
     def set_obstacles(self, obstacles: Sequence[Primitive]) -> None:
         """Replace the obstacles (called when obstacles move or a new sensor frame arrives)."""
         obstacles = list(obstacles)
+        self._edited = edited()
         fields = [i for i, ob in enumerate(obstacles) if is_field(ob)]
         self.all_obstacles = obstacles
         self._fields = None
@@ -146,6 +147,14 @@ class SphereObstacleDistance:
         self._pair_buffer[: len(pairs)] = pairs
         self._count, self._flat, self.min_distance = len(pairs), flat, best
         return TaskState(x, xd, J, jdv)
+
+    def fused_result(self, out: np.ndarray, pairs: np.ndarray) -> None:
+        """Take the result of a compiled flow step (:mod:`rmp.kernels.fused`).
+
+        ``out`` is ``(min clearance, flat index of its pair, task count)``, ``pairs`` the task pairs.
+        """
+        self.min_distance, self._flat, self._count = float(out[0]), int(out[1]), int(out[2])
+        self._pair_buffer = pairs
 
     @property
     def min_pair(self) -> tuple[int, int] | None:

@@ -79,6 +79,8 @@ class Constrained:
     """
 
     name = "constrained"
+    #: only the root RMP ``(f, A)`` is used: the flow may run its built-in leaves as one compiled program
+    needs_leaf_terms = False
 
     def __init__(
         self, dt: float = 0.001, solver: str = "daqp", ridge: float = 1e-6, metric_scale: float = 1e5
@@ -113,6 +115,15 @@ class Constrained:
         free = regularized_solve(M, f, self.metric_scale, self.ridge)  # raises on non-finite input
         if _inside(free, lb, ub):
             return free
+        return self.solve_box(M, f, lb, ub)
+
+    def solve_box(self, M: np.ndarray, f: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> np.ndarray:
+        """The box QP of the root RMP ``(f, M)`` within ``[lb, ub]`` (:meth:`resolve` without the free try).
+
+        Raises:
+            InfeasibleError: if the solver finds no solution.
+
+        """
         P, c = _scaled_objective(M, f, self.metric_scale, self.ridge)
         if self.solver == "daqp":
             no_rows, box = np.zeros((0, len(f))), np.zeros(len(f), dtype=c_int)  # bounds only

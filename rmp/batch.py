@@ -1,0 +1,108 @@
+"""Batched flows: ``B`` states of one flow resolved in one compiled call (:meth:`rmp.Flow.step_batch`).
+
+For dataset generation and learning, a flow is often evaluated at many states that have nothing to do
+with each other. :func:`step_batch` runs, for every state ``(Q[b], V[b])``, the joint placements, the WORLD
+joint Jacobian and its time derivative (:func:`rmp.kernels.fused.joint_jacobians`, equal to Pinocchio's to
+about 1e-15), the flow's compiled program (:mod:`rmp.fused`) and the resolve, inside one call
+(:func:`rmp.kernels.fused.batch_step`). Row ``b`` equals ``flow.step(Q[b], V[b])`` to 1e-12.
+
+What batches: every leaf of :data:`rmp.fused.FUSED` (``Target`` on a frame, ``OrientationTarget``,
+``JointLimits``, ``Damping``, ``CSpaceTarget``, ``JointVelocityCap``, ``CollisionAvoidance`` on primitive
+obstacles), the ``Deterministic`` and ``Constrained`` resolvers (the constrained one solves the box QP,
+state by state, where the free answer leaves the box), robots whose joints are all 1-DoF revolute or
+prismatic. Anything else raises :class:`rmp.errors.BatchError` naming it and listing what batches.
+A batch leaves the flow as it was: ``leaf.last``, ``last_min_distance`` and ``flow.last_qdd`` keep the
+values of the last :meth:`rmp.Flow.step`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rmp.errors import BatchError, NonFiniteError, ShapeError, SingularError
+from rmp.fused import fusible_kinds
+from rmp.kernels import fused as kernel
+from rmp.kernels import solve
+from rmp.kernels.checks import finite2
+from rmp.resolvers.constrained import Constrained, _bounds
+from rmp.resolvers.deterministic import Deterministic
+
+#: resolvers whose flows batch
+BATCH_RESOLVERS = (Deterministic, Constrained)
+
+
+def step_batch(flow, Q, V) -> np.ndarray:
+    """Joint accelerations ``(B, nv)`` [rad/s^2] of ``flow`` at the states ``Q`` (B, nq), ``V`` (B, nv).
+
+    Raises:
+        rmp.errors.ShapeError: if ``Q`` or ``V`` has the wrong shape.
+        rmp.errors.NonFiniteError: if a state or a result is not finite (the message gives its row).
+        rmp.errors.SingularError: if a state's root metric cannot be inverted.
+        rmp.errors.InfeasibleError: if a constrained state's QP has no solution.
+        rmp.errors.BatchError: if a leaf, the resolver or the robot cannot batch.
+
+    """
+    kinematics = flow.kinematics
+    nq, nv = kinematics.model.nq, kinematics.nv
+    Q = np.ascontiguousarray(Q, dtype=float)
+    V = np.ascontiguousarray(V, dtype=float)
+    if Q.ndim != 2 or Q.shape[1] != nq:
+        raise ShapeError("Q", f"(B, {nq})", Q.shape)
+    if V.shape != (Q.shape[0], nv):
+        raise ShapeError("V", (Q.shape[0], nv), V.shape)
+    if not finite2(Q, V):
+        rows = np.flatnonzero(~(np.isfinite(Q).all(axis=1) & np.isfinite(V).all(axis=1)))
+        raise NonFiniteError(f"states must be finite: row(s) {rows.tolist()} hold NaN or infinity")
+    resolver = flow.resolver
+    if type(resolver) not in BATCH_RESOLVERS:
+        names = ", ".join(cls.__name__ for cls in BATCH_RESOLVERS)
+        raise BatchError(f"resolver {type(resolver).__name__} cannot batch; resolvers that batch: {names}")
+    plan = flow.plan()
+    if plan.general:
+        names = ", ".join(
+            f"{leaf.name!r} ({type(leaf).__name__} on {type(leaf.map).__name__})" for leaf in plan.general
+        )
+        raise BatchError(f"leaves that cannot batch: {names}; leaves that batch: {fusible_kinds()}")
+    chain = kinematics._chain
+    if chain is None:
+        raise BatchError(
+            f"robot {flow.robot.name!r} cannot batch: only chains of 1-DoF revolute or prismatic joints do"
+        )
+    B = Q.shape[0]
+    qdd = np.empty((B, nv))
+    if B == 0:
+        return qdd
+    if isinstance(resolver, Deterministic):
+        settings = (resolver.metric_scale, resolver.ridge, resolver.max_accel)
+    else:
+        settings = (resolver.metric_scale, resolver.ridge, np.inf)
+    status, fs, As = kernel.batch_step(
+        Q, V, *chain, kinematics.supports, plan.program, plan.F, plan.I, np.zeros_like(plan.out),
+        np.zeros_like(plan.pairs), *settings, qdd,
+    )  # fmt: skip
+    bad = np.flatnonzero(status != solve.OK)
+    if bad.size:
+        _raise(int(status[bad[0]]), int(bad[0]), resolver.ridge)
+    if isinstance(resolver, Constrained):
+        lb, ub = (
+            x.reshape(B, nv) for x in _bounds(Q.reshape(-1), V.reshape(-1), *_tiled(resolver, B), resolver.dt)
+        )
+        for b in np.flatnonzero(~((lb <= qdd) & (qdd <= ub)).all(axis=1)).tolist():
+            qdd[b] = resolver.solve_box(As[b], fs[b], lb[b], ub[b])
+    return qdd
+
+
+def _tiled(resolver: Constrained, B: int):
+    return tuple(np.tile(limit, B) for limit in resolver.limits)
+
+
+def _raise(status: int, row: int, ridge: float):
+    """The error :func:`rmp.algebra.regularized_solve` raises for ``status``, with the state's row."""
+    if status == solve.NOT_FINITE:
+        raise NonFiniteError(f"state {row}: the pulled-back metric or force is not finite")
+    if status == solve.NOT_POSITIVE:
+        raise SingularError(
+            f"state {row}: the metric is not positive definite after a ridge of {ridge:g}; "
+            "add a Damping leaf or raise the ridge"
+        )
+    raise NonFiniteError(f"state {row}: the resolved acceleration is not finite")

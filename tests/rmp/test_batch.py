@@ -1,0 +1,140 @@
+"""Flow.step_batch: B states in one call, equal to B single steps, and clear errors for what cannot batch."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import rmp
+from rmp.errors import BatchError, NonFiniteError, ShapeError
+from robots.paths import share_dir
+from tests.robots.conftest import load_quietly, ur5_urdf
+
+
+@pytest.fixture(scope="module")
+def ur5_by_path():
+    """The UR5 loaded by its URDF path (not by its registered name)."""
+    return load_quietly(ur5_urdf(), ee_frame="tool0", package_dirs=[share_dir()])
+
+
+def _flow(robot, resolver, obstacles):
+    flow = rmp.Flow(robot, resolver=resolver)
+    reach = 0.4 if robot.nv > 6 else 0.3
+    flow.add(rmp.leaves.Target(robot.ee_frame, [reach, 0.1, 0.4]))
+    flow.add(rmp.leaves.OrientationTarget(robot.ee_frame, axis=[0.0, 0.0, -1.0]))
+    flow.add(rmp.leaves.CSpaceTarget())
+    flow.add(rmp.leaves.JointLimits())
+    flow.add(rmp.leaves.JointVelocityCap())
+    flow.add(rmp.leaves.Damping())
+    flow.add(rmp.leaves.CollisionAvoidance(obstacles))
+    return flow
+
+
+def _obstacles(seed, count=6):
+    rng = np.random.default_rng(seed)
+    spheres = [
+        rmp.Sphere(rng.uniform([0.1, -0.4, 0.1], [0.6, 0.4, 0.8]), rng.uniform(0.03, 0.1))
+        for _ in range(count)
+    ]
+    return [*spheres, rmp.Box([0.4, -0.2, 0.3], [0.05, 0.1, 0.2]), rmp.Plane([0.0, 0.0, 1.0], -0.05)]
+
+
+def _states(robot, count, seed, spread=1.0):
+    rng = np.random.default_rng(seed)
+    q = robot.home + rng.uniform(-spread, spread, (count, robot.nv))
+    return np.clip(q, robot.q_min, robot.q_max), rng.uniform(-1.0, 1.0, (count, robot.nv))
+
+
+def _assert_batch_equals_steps(flow, Q, V):
+    batch = flow.step_batch(Q, V)
+    single = np.array([flow.step(q, v) for q, v in zip(Q, V, strict=True)])
+    assert batch.shape == single.shape
+    np.testing.assert_allclose(batch, single, rtol=0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("resolver", ["deterministic", "constrained"])
+@pytest.mark.parametrize("arm", ["panda", "ur5_by_path"])
+def test_batch_equals_single_steps_on_two_arms(request, arm, resolver):
+    robot = request.getfixturevalue(arm)
+    made = rmp.Deterministic() if resolver == "deterministic" else rmp.Constrained(dt=0.002)
+    flow = _flow(robot, made, _obstacles(0))
+    Q, V = _states(robot, 40, 1)
+    _assert_batch_equals_steps(flow, Q, V)
+
+
+def test_constrained_batch_hits_the_box_and_still_matches(panda):
+    flow = _flow(panda, rmp.Constrained(dt=0.002), _obstacles(1))
+    Q, V = _states(panda, 30, 2, spread=2.0)
+    V *= 2.0
+    batch = flow.step_batch(Q, V)
+    free = rmp.Flow(panda, resolver=rmp.Deterministic(max_accel=np.inf), leaves=[])
+    for leaf in flow.leaves:
+        free.add(leaf)
+    clipped = sum(not np.allclose(a, b) for a, b in zip(batch, free.step_batch(Q, V), strict=True))
+    assert clipped > 0  # some states needed the QP
+    _assert_batch_equals_steps(flow, Q, V)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    count=st.integers(1, 9),
+    spread=st.floats(0.05, 2.5),
+    obstacles=st.integers(0, 8),
+)
+def test_batch_equals_single_steps_property(panda, seed, count, spread, obstacles):
+    flow = _flow(panda, rmp.Deterministic(), _obstacles(seed, obstacles)[: obstacles + 1])
+    Q, V = _states(panda, count, seed, spread)
+    _assert_batch_equals_steps(flow, Q, V)
+
+
+def test_batch_leaves_the_flow_state_as_it_was(panda):
+    flow = _flow(panda, rmp.Deterministic(), _obstacles(3))
+    q, v = panda.home, np.zeros(panda.nv)
+    qdd = flow.step(q, v)
+    distance, x = flow.leaves[-1].last_min_distance, flow.leaves[0].last.task.x.copy()
+    flow.step_batch(*_states(panda, 8, 4))
+    assert flow.leaves[-1].last_min_distance == distance
+    np.testing.assert_array_equal(flow.leaves[0].last.task.x, x)
+    np.testing.assert_array_equal(flow.last_qdd, qdd)
+
+
+def test_empty_batch_and_bad_shapes(panda):
+    flow = _flow(panda, rmp.Deterministic(), [])
+    assert flow.step_batch(np.zeros((0, 7)), np.zeros((0, 7))).shape == (0, 7)
+    with pytest.raises(ShapeError, match=r"Q: expected shape \(B, 7\)"):
+        flow.step_batch(np.zeros(7), np.zeros(7))
+    with pytest.raises(ShapeError, match="V"):
+        flow.step_batch(np.zeros((3, 7)), np.zeros((2, 7)))
+    Q, V = _states(panda, 4, 5)
+    V[2, 1] = np.nan
+    with pytest.raises(NonFiniteError, match=r"row\(s\) \[2\]"):
+        flow.step_batch(Q, V)
+
+
+def test_leaves_that_cannot_batch_are_named_with_the_ones_that_can(panda):
+    class Lift(rmp.leaves.Leaf):
+        name = "lift"
+
+        def policy(self, x, xd):
+            return -xd, np.eye(3)
+
+    flow = _flow(panda, rmp.Deterministic(), [])
+    flow.add(Lift(rmp.maps.FramePosition("panda_link5")))
+    flow.add(rmp.leaves.Noisy(rmp.leaves.Target(panda.ee_frame, [0.4, 0.0, 0.4]), 0.5))
+    with pytest.raises(BatchError) as error:
+        flow.step_batch(*_states(panda, 2, 6))
+    message = str(error.value)
+    assert "'lift' (Lift on FramePosition)" in message and "Noisy" in message
+    for name in ("Target", "JointLimits", "Damping", "CollisionAvoidance", "OrientationTarget"):
+        assert name in message.split("leaves that batch:")[1]
+
+
+def test_resolvers_that_cannot_batch_are_named(panda):
+    flow = _flow(panda, rmp.Wasserstein(n_samples=4, seed=0), [])
+    with pytest.raises(
+        BatchError, match="Wasserstein cannot batch; resolvers that batch: Deterministic, Constrained"
+    ):
+        flow.step_batch(*_states(panda, 2, 7))
