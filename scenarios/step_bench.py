@@ -13,6 +13,9 @@ Cases:
 - ``wasserstein_S``: ``reach_avoid`` with 5 obstacles where S leaves are stochastic (exploration noise on the
   tool target, a second target on the wrist, a tool-axis target and the posture), resolved by
   :class:`rmp.Wasserstein` with K samples (the ``samples`` key of those rows holds K, ``obstacles`` is 5);
+- ``batch``: :meth:`rmp.Flow.step_batch` on the ``reach_avoid`` flow (5 obstacles, each resolver that
+  batches) for B = 1, 16, 64, 256 states per call: the ``batch`` key holds B, the times are per state, and
+  ``speedup`` is the single-step median over the per-state median;
 - ``suite_METHOD``: the flow the trap and clutter suites run for a Wasserstein method of
   :data:`scenarios.traps.METHODS` (every leaf of the scenario and its proposal leaves) on a trap scenario,
   from states near the wall where the proposals are active (``samples`` holds K, ``obstacles`` the trap's
@@ -36,6 +39,7 @@ import robots
 OBSTACLE_COUNTS = (1, 5, 10, 20, 50)
 SAMPLE_COUNTS = (16, 32, 64)
 STOCHASTIC_COUNTS = (1, 2, 4)
+BATCH_SIZES = (1, 16, 64, 256)
 
 
 @dataclass(frozen=True)
@@ -48,16 +52,16 @@ class BenchRow:
     median_us: float
     p90_us: float
     samples: int | None = None
+    batch: int | None = None
+    speedup: float | None = None
 
     def as_dict(self) -> dict:
         """The row as a JSON-ready dict (keys ``case, resolver, obstacles, median_us, p90_us``).
 
-        Rows of the Wasserstein resolver also have ``samples``, its support points per leaf.
+        Rows of the Wasserstein resolver also have ``samples``, its support points per leaf; batch rows
+        ``batch`` (states per call) and ``speedup`` (over single steps).
         """
-        row = asdict(self)
-        if row["samples"] is None:
-            del row["samples"]
-        return row
+        return {key: value for key, value in asdict(self).items() if value is not None}
 
 
 def bench_obstacles(count: int, seed: int = 0) -> list[rmp.Sphere]:
@@ -157,6 +161,7 @@ def run(calls: int = 2000, resolvers: Iterable[str] = tuple(RESOLVER_FACTORIES),
             flow = reach_flow(robot, RESOLVER_FACTORIES[name](), count)
             stats = time_calls(lambda i, f=flow: f.step(qs[i % n], vs[i % n]), calls)
             yield BenchRow("reach_avoid", name, count, *stats)
+    yield from batch_rows(robot, resolvers, calls)
     from scenarios import world_bench
 
     yield from world_bench.run(robot, qs, vs, calls, time_calls, reach_flow, BenchRow)
@@ -174,6 +179,22 @@ def run(calls: int = 2000, resolvers: Iterable[str] = tuple(RESOLVER_FACTORIES),
             lambda i, f=flow, a=sq, b=sv, c=m: f.step(a[i % c], b[i % c]), max(calls // 10, 50), warmup=20
         )
         yield BenchRow(f"suite_{method}", "wasserstein", count, *stats, samples=flow.resolver.n_samples)
+
+
+def batch_rows(robot, resolvers: Iterable[str], calls: int):
+    """The ``batch`` rows: per-state times of :meth:`rmp.Flow.step_batch` against single steps."""
+    qs, vs = states(robot, max(BATCH_SIZES), seed=1)
+    n = len(qs)
+    for name in resolvers:
+        flow = reach_flow(robot, RESOLVER_FACTORIES[name](), 5)
+        single = time_calls(lambda i, f=flow: f.step(qs[i % n], vs[i % n]), calls)[0]
+        for size in BATCH_SIZES:
+            Q, V = qs[:size], vs[:size]
+            median, p90 = time_calls(
+                lambda i, f=flow, a=Q, b=V: f.step_batch(a, b), max(calls // size, 20), 20
+            )
+            per_state = median / size
+            yield BenchRow("batch", name, 5, per_state, p90 / size, batch=size, speedup=single / per_state)
 
 
 SUITE_METHODS = ("wasserstein-sample", "wasserstein-sample-body")

@@ -20,14 +20,16 @@ def register(subparsers) -> None:
             "as a box ('reach_box'), a point cloud of 1k/10k/100k points ('reach_cloud') and a mesh of "
             "1k/10k triangles ('reach_mesh'), the cost of a new 100k-point frame ('cloud_update'); and the "
             "Wasserstein resolver with 1, 2 and 4 stochastic leaves and K = 16, 32, 64 samples "
-            "('wasserstein_S' rows, K in the samples column)."
+            "('wasserstein_S' rows, K in the samples column); Flow.step_batch on the 'reach_avoid' flow with 5 "
+            "obstacles for B = 1, 16, 64, 256 states per call ('batch' rows: per-state microseconds, B in the "
+            "batch column, the speedup over single steps)."
         ),
     )
     parser.add_argument("--calls", type=int, default=2000, help="timed calls per case (default 2000)")
     parser.add_argument(
         "--json",
         action="store_true",
-        help="print a JSON list of {case, resolver, obstacles, median_us, p90_us}",
+        help="print a JSON list of {case, resolver, obstacles, median_us, p90_us} (batch rows: batch, speedup)",
     )
     parser.set_defaults(func=run)
 
@@ -43,13 +45,17 @@ def run(args: argparse.Namespace) -> int:
         return 2
     rows = []
     if not args.json:
-        print(f"{'case':<14}{'resolver':<15}{'obstacles':>10}{'samples':>8}{'median us':>12}{'p90 us':>10}")
+        print(
+            f"{'case':<14}{'resolver':<15}{'obstacles':>10}{'samples':>8}{'median us':>12}{'p90 us':>10}"
+            f"{'batch':>7}{'speedup':>9}"
+        )
     for row in step_bench.run(calls=args.calls):
         rows.append(row)
         if not args.json:
             print(
                 f"{row.case:<14}{row.resolver:<15}{row.obstacles:>10}{row.samples or '-':>8}"
-                f"{row.median_us:>12.1f}{row.p90_us:>10.1f}",
+                f"{row.median_us:>12.1f}{row.p90_us:>10.1f}{row.batch or '-':>7}"
+                f"{'-' if row.speedup is None else f'{row.speedup:.1f}x':>9}",
                 flush=True,
             )
     if args.json:

@@ -5,15 +5,17 @@ from __future__ import annotations
 import json
 
 from scenarios.cli import main
-from scenarios.step_bench import OBSTACLE_COUNTS, SAMPLE_COUNTS, STOCHASTIC_COUNTS, SUITE_METHODS
+from scenarios.step_bench import BATCH_SIZES, OBSTACLE_COUNTS, SAMPLE_COUNTS, STOCHASTIC_COUNTS, SUITE_METHODS
 
 
 def test_bench_step_json_lists_every_case(capsys):
     assert main(["bench", "step", "--calls", "10", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
     base = {"case", "resolver", "obstacles", "median_us", "p90_us"}
-    for row in rows:  # the Wasserstein rows name their sample count in a key of its own
-        assert set(row) == (base | {"samples"} if row["resolver"] == "wasserstein" else base), row
+    for row in rows:  # the Wasserstein rows name their sample count in a key of its own, batch rows B
+        extra = {"samples"} if row["resolver"] == "wasserstein" else set()
+        extra = {"batch", "speedup"} if row["case"] == "batch" else extra
+        assert set(row) == base | extra, row
     assert all(row["median_us"] > 0 and row["p90_us"] >= row["median_us"] for row in rows)
     cases = {(row["case"], row["resolver"], row["obstacles"]) for row in rows}
     assert ("kinematics", "-", 0) in cases
@@ -27,6 +29,8 @@ def test_bench_step_json_lists_every_case(capsys):
         if row["case"].startswith("wasserstein_")
     }
     assert {(f"wasserstein_{s}", 5, k) for s in STOCHASTIC_COUNTS for k in SAMPLE_COUNTS} == stochastic
+    batch = {(row["resolver"], row["batch"]) for row in rows if row["case"] == "batch"}
+    assert {(r, b) for r in ("deterministic", "constrained") for b in BATCH_SIZES} == batch
     suite = {(row["case"], row["samples"]) for row in rows if row["case"].startswith("suite_")}
     assert {(f"suite_{m}", 32) for m in SUITE_METHODS} == suite
 
