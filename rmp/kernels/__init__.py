@@ -9,7 +9,9 @@ called with whole stacks at a time. The shared ones live here:
 - :mod:`rmp.kernels.points`: joint placements (forward kinematics) and point Jacobians, velocities and
   curvatures from the WORLD joint Jacobian and its time derivative;
 - :mod:`rmp.kernels.pullback`: pullbacks of stacked task RMPs accumulated into the root RMP;
-- :mod:`rmp.kernels.solve`: the scaled, ridge-regularized Cholesky resolve.
+- :mod:`rmp.kernels.solve`: the scaled, ridge-regularized Cholesky resolve;
+- :mod:`rmp.kernels.fused`: the built-in leaves of a flow as one program (:mod:`rmp.fused`), and whole
+  batched steps (:mod:`rmp.batch`).
 
 Kernels that belong to one idea sit beside it: each built-in leaf's policy in its leaf module, each map's
 state in its map module, the primitive distances in :mod:`rmp.geometry.distance`, the exact assignment in
