@@ -20,16 +20,16 @@ def register(subparsers) -> None:
             "as a box ('reach_box'), a point cloud of 1k/10k/100k points ('reach_cloud') and a mesh of "
             "1k/10k triangles ('reach_mesh'), the cost of a new 100k-point frame ('cloud_update'); and the "
             "Wasserstein resolver with 1, 2 and 4 stochastic leaves and K = 16, 32, 64 samples "
-            "('wasserstein_S' rows, K in the samples column); Flow.step_batch on the 'reach_avoid' flow with 5 "
-            "obstacles for B = 1, 16, 64, 256 states per call ('batch' rows: per-state microseconds, B in the "
-            "batch column, the speedup over single steps)."
+            "('wasserstein_S' rows, K in the samples column); Flow.step_batch on the 'reach_avoid' flow "
+            "with 5 obstacles for B = 1, 16, 64, 256 states per call ('batch' rows: per-state microseconds, "
+            "B in the batch column, the speedup over single steps)."
         ),
     )
     parser.add_argument("--calls", type=int, default=2000, help="timed calls per case (default 2000)")
     parser.add_argument(
         "--json",
         action="store_true",
-        help="print a JSON list of {case, resolver, obstacles, median_us, p90_us} (batch rows: batch, speedup)",
+        help="print a JSON list of {case, resolver, obstacles, median_us, p90_us} (+ batch, speedup)",
     )
     parser.set_defaults(func=run)
 
