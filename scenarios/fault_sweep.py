@@ -6,7 +6,8 @@ suite at one level also breaks it at every harsher level, so ``ceil(log2(len + 1
 plus the fault-free baseline). A suite breaks (:func:`breaks`) when
 
 - **safety** breaks: more collisions or joint-limit violations than the fault-free suite (which the soak
-  shows to have none), or a joint faster than its limit (``max_velocity_ratio > 1``); or
+  shows to have none), or a joint faster than its limit (``max_velocity_ratio > 1`` by more than
+  :data:`VELOCITY_TOLERANCE`, the round-off of a joint held at its cap); or
 - **success** breaks: the success rate falls more than :data:`SUCCESS_DROP` below the fault-free one.
 
 The faults are :mod:`scenarios.faults`; ``speed`` is the reach-avoid generator's moving obstacles
@@ -29,6 +30,8 @@ LEVELS: dict[str, tuple[float, ...]] = {
     "speed": (0.1, 0.25, 0.5, 1.0, 1.5, 2.0),
     "blind": (0.1, 0.25, 0.5, 1.0, 1.5, 2.0),
 }
+#: velocity ratio above 1 that is round-off, not an excess (a joint at its cap reads 1 + 4e-14)
+VELOCITY_TOLERANCE = 1e-9
 #: largest tolerated drop of the success rate against the fault-free suite
 SUCCESS_DROP = 0.10
 
@@ -79,7 +82,7 @@ def breaks(numbers: dict, baseline: dict) -> list[str]:
         if (numbers.get(key) or 0) > (baseline.get(key) or 0):
             reasons.append(f"{numbers[key]} {what} (fault-free: {baseline.get(key) or 0})")
     ratio = numbers.get("max_velocity_ratio")
-    if ratio is not None and ratio > max(1.0, baseline.get("max_velocity_ratio") or 0.0):
+    if ratio is not None and ratio > max(1.0, baseline.get("max_velocity_ratio") or 0.0) + VELOCITY_TOLERANCE:
         reasons.append(f"velocity ratio {ratio:.3f} > 1")
     if (baseline.get("success_rate") or 0.0) - (numbers.get("success_rate") or 0.0) > SUCCESS_DROP + 1e-12:
         reasons.append(

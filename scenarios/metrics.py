@@ -10,6 +10,8 @@
   world's true obstacles, by coal, checked every few control steps [m] (``None`` without obstacles);
 - ``collisions``: number of contact episodes (steps where a MuJoCo robot-obstacle contact with penetration
   begins);
+- ``obstacle_strikes``: those of the contact episodes that a moving obstacle made against an arm that was
+  not moving toward it (:mod:`scenarios.strikes`; 0 without moving obstacles);
 - ``joint_limit_violations``: control steps with at least one joint outside its position limits;
 - ``max_velocity_ratio``: ``max_t max_i |v_i| / v_max_i``;
 - ``control_step_us_median``, ``control_step_us_p99``: wall time of ``flow.step`` [us];
@@ -28,6 +30,7 @@ METRIC_KEYS = (
     "min_clearance_m",
     "min_true_clearance_m",
     "collisions",
+    "obstacle_strikes",
     "joint_limit_violations",
     "max_velocity_ratio",
     "control_step_us_median",
@@ -67,6 +70,7 @@ def summarize(
     final_orientation_error_rad: float | None,
     wall_s: float,
     sim_s: float,
+    obstacle_strikes: int = 0,
 ) -> dict:
     """Return the metrics dict (keys :data:`METRIC_KEYS`, in that order) of one run."""
     collisions = contact_episodes(series["contact"])
@@ -85,6 +89,7 @@ def summarize(
         "min_clearance_m": _finite_or_none(min_clearance),
         "min_true_clearance_m": float(np.min(true)) if true.size else None,
         "collisions": collisions,
+        "obstacle_strikes": int(obstacle_strikes),
         "joint_limit_violations": limit_violations(series["q"], robot.q_min, robot.q_max),
         "max_velocity_ratio": ratio,
         "control_step_us_median": float(np.nanmedian(step_us)) if np.isfinite(step_us).any() else None,

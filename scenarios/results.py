@@ -49,6 +49,7 @@ def schema():
         "index": pa.int64(),
         "success": pa.bool_(),
         "collisions": pa.int64(),
+        "obstacle_strikes": pa.int64(),
         "joint_limit_violations": pa.int64(),
     }
     fields = [pa.field(name, kinds.get(name, pa.string())) for name in JOB_COLUMNS]

@@ -174,6 +174,7 @@ def run_scenario(
     from scenarios.cameras import DepthCameras
     from scenarios.faults import FaultInjector
     from scenarios.sim import control_steps
+    from scenarios.strikes import obstacle_strikes
     from scenarios.true_clearance import DEFAULT_EVERY, TrueClearance
 
     seed = scenario.seed if seed is None else int(seed)
@@ -304,6 +305,7 @@ def run_scenario(
                     file=sys.stderr,
                 )
     series = record.series(bool(obstacles))
+    strikes = obstacle_strikes(robot, setup.obstacles, setup.motions, series, dt) if setup.motions else 0
     metrics = summarize(
         series=series,
         robot=robot,
@@ -313,6 +315,7 @@ def run_scenario(
         final_orientation_error_rad=orientation_error if asks_orientation else None,
         wall_s=wall_s,
         sim_s=float(series["t"][-1]) if series["t"].size else 0.0,
+        obstacle_strikes=strikes,
     )
     return RunResult(
         metrics=metrics,

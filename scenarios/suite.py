@@ -256,8 +256,10 @@ def run_suite(
 def aggregate(rows: Sequence[dict]) -> dict:
     """Suite numbers: success and collision rates, median time to target, minimum clearance, median step.
 
-    Also the safety numbers: ``collisions`` (contact episodes, all runs), ``joint_limit_violations`` (control
-    steps outside the limits, all runs) and ``max_velocity_ratio`` (``max |v_i| / v_max_i`` over all runs).
+    Also the safety numbers: ``collisions`` (contact episodes, all runs), ``obstacle_strikes`` (those of them
+    that a moving obstacle made against an arm not moving toward it, :mod:`scenarios.strikes`),
+    ``joint_limit_violations`` (control steps outside the limits, all runs) and ``max_velocity_ratio``
+    (``max |v_i| / v_max_i`` over all runs).
     """
     n = len(rows)
     times = [r["time_to_target_s"] for r in rows if r["success"] and r["time_to_target_s"] is not None]
@@ -271,6 +273,7 @@ def aggregate(rows: Sequence[dict]) -> dict:
         "min_clearance_m": float(np.min(clearances)) if clearances else None,
         "median_control_step_us": float(np.median(steps)) if steps else None,
         "collisions": int(sum(r.get("collisions", 0) for r in rows)),
+        "obstacle_strikes": int(sum(r.get("obstacle_strikes") or 0 for r in rows)),
         "joint_limit_violations": int(sum(r.get("joint_limit_violations", 0) for r in rows)),
         "max_velocity_ratio": max(
             (r["max_velocity_ratio"] for r in rows if "max_velocity_ratio" in r), default=None

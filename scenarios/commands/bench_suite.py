@@ -234,6 +234,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"  success rate            {fmt(numbers['success_rate'], ' %', 100, 1)}")
     print(f"  collision rate          {fmt(numbers['collision_rate'], ' %', 100, 1)}")
     print(f"  collisions              {numbers['collisions']}")
+    if args.obstacle_speed:
+        print(f"    obstacle strikes      {numbers['obstacle_strikes']} (arm not moving toward it)")
     print(f"  joint-limit violations  {numbers['joint_limit_violations']}")
     print(f"  max velocity ratio      {fmt(numbers['max_velocity_ratio'])}")
     print(f"  median time to target   {fmt(numbers['median_time_to_target_s'], ' s')}")

@@ -49,12 +49,16 @@ def sweep(args: argparse.Namespace, scenarios, faults, robot=None) -> int:
         return "n/a" if value is None else f"{value * scale:.{digits}f}"
 
     print(f"sweep of {name} on suite {args.name} (seed {args.seed}, {args.robot}, {args.n} runs per level)")
-    print(f"{'level':>8}{'success %':>11}{'collisions':>12}{'jl viol.':>10}{'max v ratio':>13}  breaks")
+    print(
+        f"{'level':>8}{'success %':>11}{'collisions':>12}{'strikes':>9}{'jl viol.':>10}"
+        f"{'max v ratio':>13}  breaks"
+    )
     rows = [{"level": "none", **result["baseline"], "breaks": []}, *result["levels"]]
     for row in rows:
         level = row["level"] if isinstance(row["level"], str) else f"{row['level']:g}"
         print(
             f"{level:>8}{fmt(row['success_rate'], 100):>11}{row['collisions']:>12}"
+            f"{row.get('obstacle_strikes', 0):>9}"
             f"{row['joint_limit_violations']:>10}{fmt(row['max_velocity_ratio'], 1, 3):>13}  "
             f"{'; '.join(row['breaks']) or '-'}"
         )

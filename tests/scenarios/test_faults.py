@@ -176,6 +176,8 @@ def test_breaks_names_each_reason():
     baseline = {"success_rate": 1.0, "collisions": 0, "joint_limit_violations": 0, "max_velocity_ratio": 0.9}
     assert breaks(dict(baseline), baseline) == []
     assert breaks({**baseline, "success_rate": 0.91}, baseline) == []
+    assert breaks({**baseline, "max_velocity_ratio": 1.0 + 4e-14}, baseline) == []  # at the cap
+    assert breaks({**baseline, "max_velocity_ratio": 1.002}, baseline) == ["velocity ratio 1.002 > 1"]
     worse = {"success_rate": 0.8, "collisions": 2, "joint_limit_violations": 3, "max_velocity_ratio": 1.2}
     reasons = breaks(worse, baseline)
     assert len(reasons) == 4 and "2 collisions" in reasons[0] and "success" in reasons[3]
