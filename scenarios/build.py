@@ -7,6 +7,10 @@ asks for an orientation), ``cspace_target_rmp`` (posture: the start configuratio
 the scenario has a ``[leaves.detour_rmp]`` table) and ``body_detour_rmp`` (only with primitive obstacles and a
 ``[leaves.body_detour_rmp]`` table). ``[leaves.NAME]`` tables override their parameters.
 
+The ``constrained`` resolver's bounds look ahead over the scenario's control period, and over the ticks a
+command may be held when the faults drop ticks (:func:`constrained_defaults`); with sensor noise they keep
+the joints three noise deviations inside their limits. ``resolver_params`` override both.
+
 With ``[[cameras]]`` the collision leaf starts without obstacles: it gets the point cloud of each depth image
 (:mod:`scenarios.cameras`), never the obstacles themselves.
 """
@@ -115,6 +119,26 @@ class Setup:
                 self.orientation_leaf.set_target(axis=goal.axis)
 
 
+#: a run of dropped ticks at least this likely is covered by the constrained resolver's look-ahead
+HELD_TICKS_PROBABILITY = 1e-6
+
+
+def constrained_defaults(scenario: Scenario) -> dict:
+    """Defaults of the ``constrained`` resolver for ``scenario``: ``dt`` [s] and ``margin`` [rad].
+
+    - ``dt = control_dt_s (1 + h)``: the bounds hold if the command is applied for ``1 + h`` periods, so a
+      drive that holds the last command over ``h`` dropped ticks keeps the limits; ``h`` is the longest run
+      of dropped ticks whose probability ``drop^h`` is at least :data:`HELD_TICKS_PROBABILITY` (0 without
+      drops; 6 at ``drop = 0.1``).
+    - ``margin = 3 noise_rad``: room for the noise of the measured positions.
+    """
+    faults = scenario.faults
+    held = 0
+    if faults.drop > 0.0:
+        held = max(int(np.floor(np.log(HELD_TICKS_PROBABILITY) / np.log(faults.drop))), 0)
+    return {"dt": scenario.control_dt_s * (1 + held), "margin": 3.0 * faults.noise_rad}
+
+
 def make_resolver(name: str, params: dict, seed: int | None):
     """Instantiate resolver ``name`` with ``params``; pass ``seed`` if the resolver takes one."""
     import rmp
@@ -173,8 +197,11 @@ def build_flow(scenario: Scenario, *, resolver: str | None = None, seed: int | N
     robot = load_robot(scenario.robot)
     resolver_name = resolver or scenario.resolver
     seed = scenario.seed if seed is None else seed
+    params = dict(scenario.resolver_params)
+    if resolver_name == "constrained":
+        params = {**constrained_defaults(scenario), **params}
     try:
-        solver = make_resolver(resolver_name, scenario.resolver_params, seed)
+        solver = make_resolver(resolver_name, params, seed)
     except (InvalidGain, TypeError) as error:
         raise ScenarioError("", "resolver_params", str(error)) from None
     flow = rmp.Flow(robot, resolver=solver)

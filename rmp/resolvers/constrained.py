@@ -75,13 +75,20 @@ class Constrained:
         solver: a qpsolvers solver name (see ``qpsolvers.available_solvers``).
         ridge: Tikhonov term added to the scaled metric.
         metric_scale: metric magnitude above which ``(f, A)`` is scaled down.
+        margin: the bounds keep the joints this far inside their position limits [rad] (``0``: the limits
+            themselves); room for an error of the state the flow is given, such as sensor noise.
 
     """
 
     name = "constrained"
 
     def __init__(
-        self, dt: float = 0.001, solver: str = "daqp", ridge: float = 1e-6, metric_scale: float = 1e5
+        self,
+        dt: float = 0.001,
+        solver: str = "daqp",
+        ridge: float = 1e-6,
+        metric_scale: float = 1e5,
+        margin: float = 0.0,
     ):
         if not np.isfinite(dt) or dt <= 0:
             raise InvalidGain(f"Constrained.dt must be a positive period [s], got {dt}")
@@ -95,11 +102,19 @@ class Constrained:
             float(ridge),
             float(metric_scale),
         )
+        if not np.isfinite(margin) or margin < 0:
+            raise InvalidGain(f"Constrained.margin must be a non-negative angle [rad], got {margin}")
+        self.margin = float(margin)
         self.limits = None
 
     def bind(self, robot) -> None:
         """Take position, velocity and acceleration limits from the robot."""
         q_min, q_max = np.asarray(robot.q_min, float), np.asarray(robot.q_max, float)
+        if self.margin:  # a joint narrower than twice the margin is held at its middle
+            low, high = q_min + self.margin, q_max - self.margin
+            crossed = low > high
+            low[crossed] = high[crossed] = 0.5 * (q_min + q_max)[crossed]
+            q_min, q_max = low, high
         self.limits = (q_min, q_max, np.asarray(robot.v_max, float), np.asarray(robot.a_max, float))
 
     def bounds(self, q: np.ndarray, v: np.ndarray):
