@@ -102,3 +102,4 @@ nav:
           - scenarios: reference/api/scenarios.md
           - viz: reference/api/viz.md
       - Speed: speed.md
+      - Soak and fault tables: soak.md
