@@ -3,7 +3,8 @@
 The page inlines meshcat's viewer script, the robot's meshes and every keyframe, so it opens offline in any
 browser with WebGL (the "Open Controls" panel plays, pauses and scrubs the animation). No server or port is
 used: the scene is built in-process (:class:`viz.offline.OfflineWindow`). The tool's trace appears piece by
-piece as the replay reaches it.
+piece as the replay reaches it. The page opens with the camera framed on the whole run (every obstacle and
+target, the arm along its path and the trace, from the side that hides the least of the arm).
 """
 
 from __future__ import annotations
@@ -92,6 +93,7 @@ class HtmlRecorder(SceneObserver):
             self._closed = True
             return
         self._closed = True
+        self.scene.frame_run()
         self._draw_trace()
         self.scene.vis.set_animation(self.sink.animation, play=True, repetitions=1)
         text = self.html().encode("utf-8")

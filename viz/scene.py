@@ -10,6 +10,9 @@ Layout of the meshcat tree (every path under meshcat's root ``/meshcat``)::
     rmp/spheres/<k>               control sphere k (toggle the group ``rmp/spheres``)
     rmp/trace                     the tool's path
 
+The whole tree (and meshcat's grid and axes) is shifted so that the framed view's look-at point is the
+page's origin, which the camera orbits (:meth:`Scene.frame`).
+
 Geometry goes to the real viewer once (:meth:`Scene.load`); poses and visibility go to a *sink* every
 display frame (:meth:`Scene.draw`), which is either the live viewer or an animation keyframe.
 """
@@ -33,10 +36,13 @@ HIGHLIGHT_SCALE = 1.06
 TARGET_MARKER_RADIUS_M = 0.015
 TARGET_HALO_RADIUS_M = 0.035
 TRIAD_SCALE_M = 0.08
-# Camera position [m] in meshcat's y-up camera frame: (x, z, -y) of the world; relative to the rig.
-CAMERA_POSITION = (1.3, 0.7, 1.2)
-# The camera rig (and the point it orbits) is moved to this world point [m].
-CAMERA_TARGET_M = (0.3, 0.0, 0.35)
+#: meshcat's camera: vertical field of view [deg], and the picture's width / height it is framed for.
+CAMERA_FOVY_DEG = 75.0
+CAMERA_ASPECT = 4.0 / 3.0
+#: What is shifted by ``-lookat`` to put the framed view's look-at point at the page's origin.
+SHIFTED_PATHS = ("/meshcat", "/Grid", "/Axes")
+#: Poses of a run the recorded camera is framed on (evenly spaced over the run).
+FRAMED_POSES = 8
 
 COLLISION_LEAVES = ("collision_rmp",)
 
@@ -89,14 +95,55 @@ class Scene:
         self.dominant_obstacle: int | None = None
         self.trace: list[np.ndarray] = []
         self.trace_frames: list[int] = []
+        self.poses: list[np.ndarray] = []
+        self.obstacles: list = []
+        self.targets: list[np.ndarray] = []
+        self.view = None
+
+    # ----------------------------------------------------------------- the camera
+    def frame(self, poses) -> None:
+        """Aim the camera (:func:`viz.framing.frame_robot`) at the arm in ``poses``, obstacles, targets, path.
+
+        meshcat's orbit controls always look at the origin of the page's world: the scene (``/meshcat``, with
+        the grid and the axes) is shifted by ``-lookat`` so that the look-at point sits there, and the camera
+        goes, in its y-up frame, to ``(x, z, -y)`` of the world offset ``-distance * forward``. Orbiting
+        then turns about the look-at point.
+        """
+        from viz.framing import frame_robot
+
+        marks = [np.zeros((0, 3)), *(t.reshape(1, 3) for t in self.targets), np.reshape(self.trace, (-1, 3))]
+        view = frame_robot(
+            self.robot,
+            poses,
+            self.obstacles,
+            marks=np.concatenate(marks),
+            aspect=CAMERA_ASPECT,
+            fovy_deg=CAMERA_FOVY_DEG,
+        ).view
+        shift = shapes.homogeneous(np.eye(3), -np.asarray(view.lookat, dtype=float))
+        for path in SHIFTED_PATHS:
+            self.vis[path].set_transform(shift)
+        offset = -view.distance_m * view.basis()[2]
+        self.vis["/Cameras/default/rotated/<object>"].set_property(
+            "position", [float(offset[0]), float(offset[2]), float(-offset[1])]
+        )
+        self.view = view
+
+    def frame_run(self) -> None:
+        """Frame the camera on the run drawn so far: :data:`FRAMED_POSES` of its poses and its whole trace."""
+        if not self.poses:
+            return
+        index = np.unique(np.linspace(0, len(self.poses) - 1, FRAMED_POSES).round().astype(int))
+        self.frame([self.poses[i] for i in index])
 
     # ----------------------------------------------------------------- geometry, sent once
     def load(self, obstacles: Sequence, targets: Sequence[tuple[np.ndarray, np.ndarray | None]]) -> None:
         """Create the obstacle, target and control-sphere objects and point the camera at the robot."""
         import meshcat.geometry as mg
 
-        self.vis["/Cameras/default"].set_transform(shapes.homogeneous(np.eye(3), np.asarray(CAMERA_TARGET_M)))
-        self.vis["/Cameras/default/rotated/<object>"].set_property("position", list(CAMERA_POSITION))
+        self.obstacles = list(obstacles)
+        self.targets = [np.asarray(position, dtype=float) for position, _ in targets]
+        self.frame([self.robot.home])
         self._sync_obstacle_objects(obstacles)
         for i, (position, rotation) in enumerate(targets):
             node = self.vis[f"rmp/targets/{i}"]
@@ -170,6 +217,9 @@ class Scene:
     ) -> None:
         """Pose everything at configuration ``q`` and record the tool position ``ee_position`` [m]."""
         self._sync_obstacle_objects(obstacles)
+        if not self.poses:  # the first frame: frame the camera on the start pose
+            self.frame([np.asarray(q, dtype=float)])
+        self.poses.append(np.array(q, dtype=float))
         self.pinviz.viewer = sink
         try:
             self.pinviz.display(np.asarray(q, dtype=float))

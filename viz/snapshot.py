@@ -1,10 +1,15 @@
 """``render_png``: a picture of one state, rendered offscreen by MuJoCo (for reports and the README).
 
-The scene is the MuJoCo model of the run (:func:`robots.mujoco_model.build_model`: the robot's collision
-meshes, the floor and the obstacles), posed at ``q``. Rendering needs an offscreen OpenGL: EGL first
-(``MUJOCO_GL=egl``, the default set here), then OSMesa (``apt-get install libosmesa6``). PyOpenGL binds one
-platform per process, so when EGL fails after OpenGL was loaded the OSMesa attempt runs in a child process
-(``python -m viz.snapshot``).
+The scene is the MuJoCo model of the run (:func:`robots.mujoco_model.build_spec`: the robot's collision
+meshes, the floor and the obstacles), posed at ``q``, under a light sky, on a light floor. The camera frames
+the arm, the obstacles, the targets and the drawn motion (:func:`viz.framing.frame_robot`: everything fits,
+from the side that hides the least of the arm). Over it: the targets (green balls in a halo), the tool's
+trace (a purple polyline), ghosted poses along the way (translucent blue), the control spheres on request,
+and the points of point clouds.
+
+Rendering needs an offscreen OpenGL (:mod:`viz.gl`): EGL first (``MUJOCO_GL=egl``, the default set here),
+then OSMesa (``apt-get install libosmesa6``); when EGL fails after OpenGL was bound in this process, the
+OSMesa attempt runs in a child process (``python -m viz.snapshot``).
 """
 
 from __future__ import annotations
@@ -13,7 +18,6 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import importlib  # noqa: E402
 import pickle  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
@@ -24,20 +28,31 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 from viz.errors import VizUnavailable  # noqa: E402
+from viz.framing import CAMERA_REFERENCE_LENGTH_M, View, camera_scale, frame_robot, sphere_world  # noqa: E402
+from viz.gl import NoContextError, gl_context  # noqa: E402
+from viz.overlay import add_ball, add_ghosts, add_trace  # noqa: E402
 
-BACKENDS = ("egl", "osmesa")
-#: Free camera: point looked at [m], distance [m], azimuth and elevation [deg].
-CAMERA_LOOKAT_M = (0.3, 0.0, 0.35)
-CAMERA_DISTANCE_M = 1.9
-CAMERA_AZIMUTH_DEG = 145.0
-CAMERA_ELEVATION_DEG = -22.0
-HEADLIGHT_AMBIENT = (0.3, 0.3, 0.3)
-HEADLIGHT_DIFFUSE = (0.5, 0.5, 0.5)
+__all__ = [
+    "CAMERA_REFERENCE_LENGTH_M",
+    "SPHERE_RGBA",
+    "camera_scale",
+    "render_array",
+    "render_png",
+    "snapshot_view",
+    "sphere_world",
+    "write_png",
+]
+
+HEADLIGHT_AMBIENT = (0.35, 0.35, 0.35)
+HEADLIGHT_DIFFUSE = (0.55, 0.55, 0.55)
+SKY_TOP_RGB = (0.95, 0.96, 0.98)
+SKY_BOTTOM_RGB = (0.7, 0.78, 0.88)
+FLOOR_RGB = ((0.9, 0.91, 0.93), (0.8, 0.82, 0.86))
+FLOOR_EMISSION = 0.35
 TARGET_RADIUS_M = 0.02
-#: Arm length [m] the camera is framed for; a shorter arm gets the look-at point, distance and target balls
-#: scaled by ``length / CAMERA_REFERENCE_LENGTH_M`` (:func:`camera_scale`).
-CAMERA_REFERENCE_LENGTH_M = 1.0
+TARGET_HALO_SCALE = 2.2
 TARGET_RGBA = (0.1, 0.75, 0.25, 1.0)
+TARGET_HALO_RGBA = (0.1, 0.85, 0.3, 0.3)
 SPHERE_RGBA = (0.2, 0.5, 0.95, 0.3)
 """Colour of the control spheres drawn with ``spheres=True``."""
 #: points of clouds (cloud obstacles, a depth camera's last cloud) are drawn as small blue balls
@@ -46,47 +61,65 @@ POINT_RGBA = (0.15, 0.45, 0.95, 1.0)
 MAX_DRAWN_POINTS = 6000
 
 
-class _NoContextError(Exception):
-    def __init__(self, message: str, retry_in_child: bool):
-        super().__init__(message)
-        self.retry_in_child = retry_in_child
+def snapshot_view(
+    robot,
+    q: np.ndarray,
+    obstacles: Sequence = (),
+    *,
+    targets: Sequence[np.ndarray] = (),
+    trace: np.ndarray | None = None,
+    ghosts: Sequence[np.ndarray] = (),
+    aspect: float = 4.0 / 3.0,
+    azimuth_deg: float | None = None,
+) -> View:
+    """The camera of a snapshot: :func:`viz.framing.frame_robot` on the arm at ``q`` and at the ``ghosts``.
 
-
-def _gl_context(width: int, height: int):
-    """Return a current offscreen GL context, trying ``MUJOCO_GL`` first, then the other backend."""
-    first = os.environ.get("MUJOCO_GL", "egl").lower()
-    order = [first] + [name for name in BACKENDS if name != first]
-    errors, skipped = [], False
-    for name in order:
-        if name not in BACKENDS:
-            errors.append(f"{name}: not an offscreen backend (valid: {', '.join(BACKENDS)})")
-            continue
-        platform = os.environ.get("PYOPENGL_PLATFORM")
-        if "OpenGL" in sys.modules and platform and platform.lower() != name:
-            errors.append(f"{name}: PyOpenGL is already bound to {platform!r} in this process")
-            skipped = True
-            continue
-        try:
-            module = importlib.import_module(f"mujoco.{name}")
-            context = module.GLContext(width, height)
-            context.make_current()
-            return context
-        except Exception as error:  # noqa: BLE001 - any backend failure means "try the next one"
-            errors.append(f"{name}: {type(error).__name__}: {error}")
-    raise _NoContextError("; ".join(errors), retry_in_child=skipped)
-
-
-def camera_scale(robot) -> float:
-    """Return ``min(1, L / CAMERA_REFERENCE_LENGTH_M)``, ``L`` [m] the arm's length.
-
-    ``L`` is the sum of the joint offsets along the chain and the tool frame's offset, a size that does not
-    depend on the configuration (1.4 m for the Panda, 0.5 m for the SO-ARM100).
+    The targets (with their halo) and the ``trace`` are framed and kept in sight too; ``azimuth_deg`` fixes
+    the azimuth instead of choosing it.
     """
-    model = robot.model
-    tool = model.frames[model.getFrameId(robot.ee_frame)].placement.translation
-    offsets = [model.jointPlacements[j].translation for j in range(1, model.njoints)]
-    length = float(np.sum(np.linalg.norm([*offsets, tool], axis=1)))
-    return min(1.0, length / CAMERA_REFERENCE_LENGTH_M)
+    marks = [np.asarray(p, dtype=float).reshape(-1, 3) for p in targets]
+    radii = [np.full(1, TARGET_HALO_SCALE * TARGET_RADIUS_M * camera_scale(robot)) for _ in marks]
+    if trace is not None and len(trace):
+        marks.append(np.asarray(trace, dtype=float).reshape(-1, 3))
+        radii.append(np.zeros(len(marks[-1])))
+    return frame_robot(
+        robot,
+        [np.asarray(q, dtype=float), *ghosts],
+        obstacles,
+        marks=np.concatenate([np.zeros((0, 3)), *marks]),
+        mark_radii=np.concatenate([np.zeros(0), *radii]),
+        aspect=aspect,
+        azimuth_deg=azimuth_deg,
+    ).view
+
+
+def _model(robot, obstacles: Sequence, floor: bool, width: int, height: int, view: View):
+    """The compiled MuJoCo scene under a light sky, on a light floor, sized for the picture."""
+    import mujoco
+
+    from robots.mujoco_model import build_spec
+
+    spec = build_spec(robot, tuple(obstacles), floor=floor)
+    for texture in spec.textures:
+        if texture.name == "grid":
+            texture.rgb1, texture.rgb2 = FLOOR_RGB
+    for material in spec.materials:
+        if material.name == "grid":
+            material.emission = FLOOR_EMISSION
+    sky = spec.add_texture()
+    sky.name = "sky"
+    sky.type = mujoco.mjtTexture.mjTEXTURE_SKYBOX
+    sky.builtin = mujoco.mjtBuiltin.mjBUILTIN_GRADIENT
+    sky.rgb1, sky.rgb2 = SKY_TOP_RGB, SKY_BOTTOM_RGB
+    sky.width, sky.height = 64, 384
+    model = spec.compile()
+    model.vis.global_.offwidth = max(int(width), model.vis.global_.offwidth)
+    model.vis.global_.offheight = max(int(height), model.vis.global_.offheight)
+    model.vis.global_.fovy = view.fovy_deg
+    model.vis.headlight.ambient[:] = HEADLIGHT_AMBIENT
+    model.vis.headlight.diffuse[:] = HEADLIGHT_DIFFUSE
+    model.vis.rgba.haze[:] = (*SKY_BOTTOM_RGB, 1.0)
+    return model
 
 
 def render_array(
@@ -100,22 +133,28 @@ def render_array(
     floor: bool = True,
     spheres: bool = False,
     points: np.ndarray | None = None,
-    azimuth_deg: float = CAMERA_AZIMUTH_DEG,
+    azimuth_deg: float | None = None,
+    view: View | None = None,
+    trace: np.ndarray | None = None,
+    ghosts: Sequence[np.ndarray] = (),
 ) -> np.ndarray:
     """Render ``robot`` at configuration ``q`` among ``obstacles``; return RGB pixels ``(height, width, 3)``.
 
     Args:
         robot: the :class:`robots.Robot`.
         q: joint configuration, shape ``(robot.nq,)`` [rad].
-        obstacles: obstacle primitives (world frame).
+        obstacles: obstacles (world frame): primitives, meshes, point clouds.
         width: image width [px].
         height: image height [px].
-        targets: target positions [m] drawn as small green balls.
+        targets: target positions [m] drawn as green balls in a halo.
         floor: draw the floor.
         spheres: draw the robot's control spheres (translucent blue) over it.
         points: extra points (N, 3) [m] drawn as small blue balls (e.g. a depth camera's cloud); the points of
             point-cloud obstacles are drawn too (their MuJoCo geom is their convex hull).
-        azimuth_deg: the camera's azimuth about the vertical through the point it looks at [deg].
+        azimuth_deg: fix the camera's azimuth [deg] (default: chosen, see :func:`snapshot_view`).
+        view: the camera (default: :func:`snapshot_view`).
+        trace: tool positions (N, 3) [m] drawn as a polyline.
+        ghosts: configurations drawn as translucent poses.
 
     Raises:
         VizUnavailable: if no offscreen OpenGL backend works in this process.
@@ -124,22 +163,32 @@ def render_array(
     import mujoco
 
     from rmp.errors import ShapeError
-    from robots.mujoco_model import build_model
 
     q = np.asarray(q, dtype=float)
     if q.shape != (robot.nq,):
         raise ShapeError("q", (robot.nq,), q.shape)
-    model = build_model(robot, tuple(obstacles), floor=floor)
-    model.vis.global_.offwidth = max(int(width), model.vis.global_.offwidth)
-    model.vis.global_.offheight = max(int(height), model.vis.global_.offheight)
-    model.vis.headlight.ambient[:] = HEADLIGHT_AMBIENT
-    model.vis.headlight.diffuse[:] = HEADLIGHT_DIFFUSE
+    ghosts = [np.asarray(g, dtype=float) for g in ghosts]
+    for ghost in ghosts:
+        if ghost.shape != (robot.nq,):
+            raise ShapeError("ghost configuration", (robot.nq,), ghost.shape)
+    if view is None:
+        view = snapshot_view(
+            robot,
+            q,
+            obstacles,
+            targets=targets,
+            trace=trace,
+            ghosts=ghosts,
+            aspect=width / height,
+            azimuth_deg=azimuth_deg,
+        )
+    model = _model(robot, obstacles, floor, width, height, view)
     data = mujoco.MjData(model)
     data.qpos[: robot.nq] = q
     mujoco.mj_kinematics(model, data)
     try:
-        context = _gl_context(model.vis.global_.offwidth, model.vis.global_.offheight)
-    except _NoContextError as error:
+        context = gl_context(model.vis.global_.offwidth, model.vis.global_.offheight)
+    except NoContextError as error:
         raise VizUnavailable(
             f"no offscreen OpenGL for the snapshot ({error}); install EGL or OSMesa "
             "(apt-get install libegl1 libosmesa6)"
@@ -147,31 +196,26 @@ def render_array(
     try:
         camera = mujoco.MjvCamera()
         camera.type = mujoco.mjtCamera.mjCAMERA_FREE
-        scale = camera_scale(robot)
-        camera.lookat[:] = scale * np.asarray(CAMERA_LOOKAT_M)
-        camera.distance = scale * CAMERA_DISTANCE_M
-        camera.azimuth = float(azimuth_deg)
-        camera.elevation = CAMERA_ELEVATION_DEG
-        scene = mujoco.MjvScene(model, maxgeom=10000 + MAX_DRAWN_POINTS)
+        camera.lookat[:] = view.lookat
+        camera.distance = view.distance_m
+        camera.azimuth = view.azimuth_deg
+        camera.elevation = view.elevation_deg
+        scene = mujoco.MjvScene(model, maxgeom=12000 + MAX_DRAWN_POINTS)
         mujoco.mjv_updateScene(
             model, data, mujoco.MjvOption(), None, camera, mujoco.mjtCatBit.mjCAT_ALL, scene
         )
-        balls = [(np.asarray(p, dtype=float), scale * TARGET_RADIUS_M, TARGET_RGBA) for p in targets]
+        add_ghosts(model, data, scene, ghosts, robot.nq)
+        if trace is not None:
+            add_trace(scene, trace)
+        radius = camera_scale(robot) * TARGET_RADIUS_M
+        for target in targets:
+            add_ball(scene, target, radius, TARGET_RGBA)
+            add_ball(scene, target, TARGET_HALO_SCALE * radius, TARGET_HALO_RGBA)
         if spheres:
-            balls += [(c, float(r), SPHERE_RGBA) for c, r in zip(*sphere_world(robot, q), strict=True)]
-        for position, radius, rgba in balls:
-            if scene.ngeom >= scene.maxgeom:
-                break
-            mujoco.mjv_initGeom(
-                scene.geoms[scene.ngeom],
-                mujoco.mjtGeom.mjGEOM_SPHERE,
-                np.array([radius, 0.0, 0.0]),
-                position,
-                np.eye(3).ravel(),
-                np.array(rgba, dtype=np.float32),
-            )
-            scene.ngeom += 1
-        _add_points(scene, _cloud_points(obstacles, points))
+            for center, r in zip(*sphere_world(robot, q), strict=True):
+                add_ball(scene, center, float(r), SPHERE_RGBA)
+        for point in _cloud_points(obstacles, points):
+            add_ball(scene, point, POINT_RADIUS_M, POINT_RGBA)
         render_context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
         try:
             mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, render_context)
@@ -184,17 +228,6 @@ def render_array(
     finally:
         context.free()
     return np.flipud(pixels).copy()
-
-
-def sphere_world(robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """World centres [m] ``(S, 3)`` and radii ``(S,)`` of ``robot``'s control spheres at ``q``."""
-    import pinocchio as pin
-
-    data = robot.model.createData()
-    pin.framesForwardKinematics(robot.model, data, np.asarray(q, dtype=float))
-    spheres = robot.spheres
-    centers = [data.oMf[int(f)].act(c) for f, c in zip(spheres.frame_ids, spheres.centers, strict=True)]
-    return np.array(centers).reshape(-1, 3), np.asarray(spheres.radii, dtype=float)
 
 
 def _cloud_points(obstacles: Sequence, points) -> np.ndarray:
@@ -212,20 +245,6 @@ def _cloud_points(obstacles: Sequence, points) -> np.ndarray:
     return merged
 
 
-def _add_points(scene, points: np.ndarray) -> None:
-    import mujoco
-
-    size = np.array([POINT_RADIUS_M, 0.0, 0.0])
-    rgba = np.array(POINT_RGBA, dtype=np.float32)
-    for point in points:
-        if scene.ngeom >= scene.maxgeom:
-            break
-        mujoco.mjv_initGeom(
-            scene.geoms[scene.ngeom], mujoco.mjtGeom.mjGEOM_SPHERE, size, point, np.eye(3).ravel(), rgba
-        )
-        scene.ngeom += 1
-
-
 def render_png(
     robot,
     q: np.ndarray,
@@ -237,7 +256,10 @@ def render_png(
     targets: Sequence[np.ndarray] = (),
     spheres: bool = False,
     points: np.ndarray | None = None,
-    azimuth_deg: float = CAMERA_AZIMUTH_DEG,
+    azimuth_deg: float | None = None,
+    view: View | None = None,
+    trace: np.ndarray | None = None,
+    ghosts: Sequence[np.ndarray] = (),
 ) -> Path:
     """Render ``robot`` at ``q`` among ``obstacles`` (see :func:`render_array`) and write a PNG to ``path``.
 
@@ -263,13 +285,17 @@ def render_png(
             spheres=spheres,
             points=points,
             azimuth_deg=azimuth_deg,
+            view=view,
+            trace=trace,
+            ghosts=ghosts,
         )
     except VizUnavailable as error:
         cause = error.__cause__
-        if not (isinstance(cause, _NoContextError) and cause.retry_in_child):
+        if not (isinstance(cause, NoContextError) and cause.retry_in_child):
             raise
         source = (robot.source or robot.name, dict(robot.options))
-        extras = {"spheres": spheres, "points": points, "azimuth_deg": azimuth_deg}
+        extras = {"spheres": spheres, "points": points, "azimuth_deg": azimuth_deg, "view": view}
+        extras.update(trace=trace, ghosts=[np.asarray(g) for g in ghosts])
         _render_in_child((*source, extras), q, obstacles, path, width, height, targets, error)
         return path
     write_png(pixels, path)
@@ -322,8 +348,8 @@ def _render_in_child(source, q, obstacles, path, width, height, targets, error) 
 def main(argv: Sequence[str] | None = None) -> int:
     """Render one pickled job: ``((robot source, options, extras), q, obstacles, path, w, h, targets)``.
 
-    ``extras`` holds the keyword arguments ``spheres``, ``points`` and ``azimuth_deg`` of
-    :func:`render_array`; a plain robot name as the source renders with the defaults.
+    ``extras`` holds the keyword arguments ``spheres``, ``points``, ``azimuth_deg``, ``view``, ``trace`` and
+    ``ghosts`` of :func:`render_array`; a plain robot name as the source renders with the defaults.
     """
     import robots
 

@@ -58,6 +58,15 @@ def register(subparsers) -> None:
     parser.add_argument("--record", metavar="FILE.html", help="record the run to a self-contained HTML file")
     parser.add_argument("--snapshot", metavar="FILE.png", help="render a PNG of the final state (or at --at)")
     parser.add_argument("--at", type=float, metavar="T", help="simulated time [s] of --snapshot")
+    parser.add_argument(
+        "--trace",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="--snapshot: draw the tool's path up to the shown time (default on)",
+    )
+    parser.add_argument(
+        "--ghosts", type=int, metavar="N", help="--snapshot: N translucent poses along the path (default 3)"
+    )
     parser.set_defaults(func=run)
 
 
@@ -80,6 +89,11 @@ def _option_problems(args: argparse.Namespace) -> list[str]:
             found.append(f"--at: must be a time >= 0 s (got {args.at})")
         if args.snapshot is None:
             found.append("--at: only applies with --snapshot FILE.png")
+    for flag, value in (("--trace", args.trace), ("--ghosts", args.ghosts)):
+        if value is not None and args.snapshot is None:
+            found.append(f"{flag}: only applies with --snapshot FILE.png")
+    if args.ghosts is not None and not 0 <= args.ghosts <= 12:
+        found.append(f"--ghosts: must be 0 to 12 poses (got {args.ghosts})")
     if args.out is not None and Path(args.out).exists() and not Path(args.out).is_dir():
         found.append(f"--out: {args.out} exists and is not a folder")
     for flag, value, suffix in (("--record", args.record, ".html"), ("--snapshot", args.snapshot, ".png")):
@@ -151,7 +165,7 @@ def run(args: argparse.Namespace) -> int:
     if out_dir is not None:
         _write_outputs(result, out_dir, plots=args.plot)
     if args.snapshot:
-        _snapshot(result, setup, args.snapshot, args.at)
+        _snapshot(result, setup, args)
     if args.json:
         print(json.dumps(jsonable(result.metrics)))
     else:
@@ -200,8 +214,10 @@ def _write_outputs(result, out_dir: Path, *, plots: bool) -> None:
         write_plots(result, out_dir)
 
 
-def _snapshot(result, setup, path: str, at: float | None) -> None:
+def _snapshot(result, setup, args: argparse.Namespace) -> None:
+    path, at = args.snapshot, args.at
     try:
+        from viz.overlay import motion
         from viz.snapshot import render_png
 
         q = (
@@ -218,6 +234,13 @@ def _snapshot(result, setup, path: str, at: float | None) -> None:
         ]
         cloud = result.extra.get("camera_cloud")
         extra = {} if cloud is None else {"points": cloud.points}  # a depth camera's last cloud
+        series = result.series
+        shown = motion(
+            series["t"], series["q"], series["ee_position"], t, 3 if args.ghosts is None else args.ghosts
+        )
+        extra["trace"] = shown.trace if args.trace is not False else None
+        extra["ghosts"] = shown.ghosts
+        extra["targets"] = [goal.position for goal in setup.goals]
         render_png(setup.robot, q, obstacles, path, width=640, height=480, **extra)
     except Exception as error:  # noqa: BLE001 - a snapshot is a bonus, never fatal
         print(f"warning: snapshot unavailable ({type(error).__name__}: {error})", file=sys.stderr)
