@@ -156,8 +156,9 @@ def test_viz_record_snapshot_use_the_viz_modules(short, tmp_path, monkeypatch, c
             self.updates = 0
             made["record"] = path
 
-    def render_png(robot, q, obstacles, path, width=640, height=480):
+    def render_png(robot, q, obstacles, path, width=640, height=480, **marks):
         made["snapshot"] = (q.copy(), path, width, height, len(obstacles))
+        made["marks"] = marks
 
     monkeypatch.setitem(sys.modules, "viz.live", types.SimpleNamespace(LiveViewer=Viewer))
     monkeypatch.setitem(sys.modules, "viz.record", types.SimpleNamespace(HtmlRecorder=Recorder))

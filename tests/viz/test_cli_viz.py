@@ -1,6 +1,8 @@
 import re
 
+import numpy as np
 import pytest
+from PIL import Image
 
 pytest.importorskip("scenarios.runner")
 
@@ -26,3 +28,23 @@ def test_rmp_run_viz_goes_headless_when_no_server_starts(tmp_path, capsys, monke
     main(["run", "box_reach", "--duration", "0.1", "--viz"])
     err = capsys.readouterr().err
     assert len([line for line in err.splitlines() if "viz" in line.lower() or "meshcat" in line.lower()]) == 1
+
+
+def test_rmp_run_snapshot_options(tmp_path, capsys):
+    picture = tmp_path / "run.png"
+    base = ["run", "box_reach", "--duration", "0.3", "--snapshot", str(picture)]
+    for bad in (["--ghosts", "13"], ["--ghosts", "-1"]):
+        assert main([*base, *bad]) == 2
+        assert "--ghosts" in capsys.readouterr().err
+    for flag in (["--ghosts", "2"], ["--no-trace"]):
+        assert main(["run", "box_reach", "--duration", "0.3", *flag]) == 2
+        assert "only applies with --snapshot" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []  # bad input writes nothing
+    main([*base, "--no-trace", "--ghosts", "0"])
+    bare = np.asarray(Image.open(picture).convert("RGB")).astype(int)
+    main(base)  # the defaults: trace and three ghosts
+    shown = np.asarray(Image.open(picture).convert("RGB")).astype(int)
+    assert "warning" not in capsys.readouterr().err
+    changed = np.abs(shown - bare).max(axis=2) > 25
+    purple = (shown[..., 0] > shown[..., 1] + 60) & (shown[..., 2] > shown[..., 1] + 60)
+    assert changed.sum() > 2000 and (purple & changed).sum() > 30

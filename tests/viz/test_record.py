@@ -6,6 +6,7 @@ import pytest
 import umsgpack
 
 from tests.viz.conftest import chromium, screenshot, synthetic_run
+from viz.framing import sphere_world
 from viz.record import HtmlRecorder
 
 
@@ -90,8 +91,42 @@ def test_recording_renders_offline_in_chromium(panda, tmp_path):
     assert shot.shape == (480, 640, 3)
     assert shot.std(axis=(0, 1)).max() > 20.0  # not a blank page
     robot_pixels = np.abs(shot - empty).max(axis=2) > 40
-    assert robot_pixels.sum() > 1500  # the robot covers a few thousand pixels at this camera
-    rows, cols = np.nonzero(robot_pixels)
-    assert 100 < rows.mean() < 380 and 200 < cols.mean() < 440  # and it is in the middle of the view
+    assert robot_pixels.sum() > 0.05 * robot_pixels.size  # the framed arm fills a good part of the view
+    border = np.ones_like(robot_pixels)
+    border[8:-8, 8:-8] = False
+    assert robot_pixels[border].mean() < 0.05  # and it is inside it, not cut at the edges
     # The robot is light grey/white, unlike the blue background it hides.
     assert shot[robot_pixels].mean() > empty[robot_pixels].mean() + 20
+
+
+def test_the_recording_opens_framed_on_the_run(recording, panda):
+    path, recorder = recording
+    commands = decoded_commands(path.read_text(encoding="utf-8"))
+    shift = [c for c in commands if c["type"] == "set_transform" and c["path"] == "/meshcat"]
+    camera = [
+        c
+        for c in commands
+        if c["type"] == "set_property" and c["path"] == "/Cameras/default/rotated/<object>"
+    ]
+    assert len(shift) == 1 and camera and camera[-1]["property"] == "position"
+    lookat = -np.array(shift[0]["matrix"]).reshape(4, 4).T[:3, 3]  # meshcat matrices are column-major
+    x, y, z = camera[-1]["value"]  # the camera in its y-up frame
+    eye = np.array([x, -z, y])  # in the world, relative to the look-at point
+    forward = -eye / np.linalg.norm(eye)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    tan_v = np.tan(np.radians(75.0) / 2)  # meshcat's default camera
+    poses = recorder.scene.poses
+    assert len(poses) == recorder.frames
+    for q in poses[:: max(1, len(poses) // 10)]:
+        centers, radii = sphere_world(panda, q)
+        relative = centers - lookat - eye
+        depth = relative @ forward
+        assert np.all(np.abs(relative @ up) + radii <= tan_v * depth + 1e-6)
+        assert np.all(np.abs(relative @ right) + radii <= 4 / 3 * tan_v * depth + 1e-6)
+    # framed, not far away: the arm spans more than a third of the height at some pose
+    centers, radii = sphere_world(panda, poses[0])
+    relative = centers - lookat - eye
+    spans = (relative @ up) / (tan_v * (relative @ forward))
+    assert spans.max() - spans.min() > 0.6
