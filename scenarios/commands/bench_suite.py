@@ -67,6 +67,11 @@ def register(subparsers) -> None:
         help="bisect the documented levels of one fault (noise, latency, drop, speed, blind) for the first "
         "at which success or safety breaks; prints each level tried",
     )
+    parser.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        help="draw the suite: success and clearance per method, time-to-target distribution",
+    )
     parser.set_defaults(func=run)
 
 
@@ -160,6 +165,7 @@ def run(args: argparse.Namespace) -> int:
         problems.append(
             "--obstacle-speed and --sweep-fault speed/blind: only the reach-avoid suite moves obstacles"
         )
+    problems += _plot_problems(args)
     try:
         scenarios = generate(args.name, args.n, args.seed, robot, **options) if not problems else []
     except UnknownSuiteError as error:
@@ -206,6 +212,8 @@ def run(args: argparse.Namespace) -> int:
     if store is not None and not args.json:
         before = len(rows) - ran
         print(f"{args.out}: {len(rows)} run(s) of this sweep ({ran} ran now, {before} already there)")
+    if args.plot:
+        _plot(args, rows)
     if args.compare:
         return _compare(args, scenarios, rows)
     numbers = {
@@ -240,6 +248,23 @@ def run(args: argparse.Namespace) -> int:
     print(f"  min clearance           {fmt(numbers['min_clearance_m'], ' mm', 1000, 1)}")
     print(f"  median control step     {fmt(numbers['median_control_step_us'], ' us', 1, 0)}")
     return EXIT_OK
+
+
+def _plot_problems(args: argparse.Namespace) -> list[str]:
+    from scenarios.suite_plot import plot_problem
+
+    problem = plot_problem(args.plot)
+    if args.plot and args.sweep_fault is not None:
+        problem = "--plot: not with --sweep-fault (a sweep prints each level it tried)"
+    return [problem] if problem else []
+
+
+def _plot(args: argparse.Namespace, rows: list[dict]) -> None:
+    from scenarios.suite_plot import write_suite_plot
+
+    title = f"suite {args.name} (seed {args.seed}, {args.robot}, {len(rows)} runs)"
+    write_suite_plot(rows, args.plot, title)
+    print(f"wrote {args.plot}", file=sys.stderr if args.json else sys.stdout)
 
 
 def _bad(lines: list[str]) -> int:
