@@ -53,7 +53,8 @@ class DepthCameras:
 
     def __init__(self, model: mujoco.MjModel, specs: Sequence):
         from viz.errors import VizUnavailable
-        from viz.snapshot import _gl_context, _NoContextError
+        from viz.gl import NoContextError as _NoContextError
+        from viz.gl import gl_context as _gl_context
 
         self.model, self.specs = model, list(specs)
         width = max(spec.width for spec in self.specs)

@@ -14,8 +14,10 @@ down) from ``position = lookat - distance f``; ``right = f x z / |f x z|``, ``up
 3. the occlusion of each candidate (:func:`occluded`): the share of the arm's spheres whose point facing
    the camera is hidden by an obstacle (the segment from the camera to it passes inside one), plus half
    the share of hidden targets and trace points;
-4. the candidate of least ``occlusion + ANGLE_COST * |offset| / 180 deg``: the preferred side unless
-   another side shows clearly more of the arm.
+4. the candidate of least ``occlusion + ANGLE_COST * |offset| / 180 deg + HIGHER_COST * step -
+   AREA_GAIN * area / largest area``, where ``step`` counts the higher elevations
+   (:data:`HIGHER_ELEVATIONS_DEG`) and ``area`` is the obstacles' share of the picture: the preferred side,
+   low, unless another view shows clearly more of the arm, or the obstacles face on.
 
 Obstacles are :mod:`rmp.geometry` primitives, meshes and point clouds (planes are not framed: they have no
 extent).
@@ -40,6 +42,13 @@ MARGIN = 0.14
 ANGLE_COST = 0.25
 #: Arm length [m] for which the marks (joint and target balls) have their nominal size (:func:`camera_scale`).
 CAMERA_REFERENCE_LENGTH_M = 1.0
+#: Higher elevations tried too [deg], each step costing :data:`HIGHER_COST` (a view from above sees past
+#: walls that a low one does not).
+HIGHER_ELEVATIONS_DEG = (-50.0,)
+HIGHER_COST = 0.08
+#: Reward for the obstacles' share of the picture (their projected bounding boxes), relative to the candidate
+#: that shows them largest: a wall seen face on, not edge on.
+AREA_GAIN = 0.15
 #: Radius [m] of the ball around each joint origin that is framed with the arm (for a 1 m arm).
 JOINT_RADIUS_M = 0.08
 #: Spacing [m] of the points tested along a line of sight.
@@ -234,8 +243,8 @@ def frame(
     arm_radii = np.asarray(arm_radii, dtype=float).reshape(-1)
     marks = np.zeros((0, 3)) if marks is None else np.asarray(marks, dtype=float).reshape(-1, 3)
     mark_radii = np.zeros(len(marks)) if mark_radii is None else np.asarray(mark_radii, dtype=float)
-    corners = [obstacle_corners(ob) for ob in obstacles]
-    corners = np.concatenate([np.zeros((0, 3)), *corners])
+    corner_sets = [obstacle_corners(ob) for ob in obstacles]
+    corners = np.concatenate([np.zeros((0, 3)), *corner_sets])
     centers = np.concatenate([arm_centers, marks, corners])
     radii = np.concatenate([arm_radii, mark_radii, np.zeros(len(corners))])
     if not len(centers):
@@ -244,14 +253,27 @@ def frame(
         view = fit(centers, radii, azimuth_deg, elevation_deg, fovy_deg=fovy_deg, aspect=aspect)
         return Framing(view, [(view, 0.0)])
     preferred = preferred_azimuth(0.5 * (centers.min(axis=0) + centers.max(axis=0)))
-    candidates = []
-    for offset in AZIMUTH_OFFSETS_DEG:
-        azimuth = (preferred + offset) % 360.0
-        view = fit(centers, radii, azimuth, elevation_deg, fovy_deg=fovy_deg, aspect=aspect)
-        score = occlusion(view, arm_centers, arm_radii, _thinned(marks), obstacles)
-        candidates.append((view, score + ANGLE_COST * abs(offset) / 180.0))
-    best = min(range(len(candidates)), key=lambda k: candidates[k][1])
-    return Framing(candidates[best][0], candidates)
+    views, costs, areas = [], [], []
+    for k, elevation in enumerate((elevation_deg, *HIGHER_ELEVATIONS_DEG)):
+        for offset in AZIMUTH_OFFSETS_DEG:
+            azimuth = (preferred + offset) % 360.0
+            view = fit(centers, radii, azimuth, elevation, fovy_deg=fovy_deg, aspect=aspect)
+            score = occlusion(view, arm_centers, arm_radii, _thinned(marks), obstacles)
+            views.append(view)
+            costs.append(score + ANGLE_COST * abs(offset) / 180.0 + HIGHER_COST * k)
+            areas.append(sum(_shown_area(view, c, aspect) for c in corner_sets))
+    largest = max(areas) if areas and max(areas) > 0 else 1.0
+    scores = [cost - AREA_GAIN * area / largest for cost, area in zip(costs, areas, strict=True)]
+    best = int(np.argmin(scores))
+    return Framing(views[best], list(zip(views, scores, strict=True)))
+
+
+def _shown_area(view: View, corners: np.ndarray, aspect: float) -> float:
+    """Area of the picture's part [share of the picture] covered by the box around the projected corners."""
+    if not len(corners):
+        return 0.0
+    uv = np.clip(view.project(corners, aspect), -1.0, 1.0)
+    return float(np.prod(uv.max(axis=0) - uv.min(axis=0)) / 4.0)
 
 
 def occlusion(view: View, arm_centers, arm_radii, marks, obstacles: Sequence) -> float:

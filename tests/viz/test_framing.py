@@ -135,7 +135,10 @@ def test_the_view_looks_past_a_pillar_in_front(panda):
     assert hidden[0] > 0.3  # the preferred side is blocked ...
     assert at_chosen < 0.5 * max(hidden)  # ... and the chosen side shows clearly more of the arm
     assert chosen.view.azimuth_deg != pytest.approx(preferred.azimuth_deg)
-    assert free.view.azimuth_deg == pytest.approx(preferred.azimuth_deg)  # nothing in the way: no turn
+    # nothing in the way: the preferred side, low
+    middle = 0.5 * (centers.min(axis=0) + centers.max(axis=0))
+    assert free.view.azimuth_deg == pytest.approx(framing.preferred_azimuth(middle))
+    assert free.view.elevation_deg == framing.ELEVATION_DEG
 
 
 def _yaw(azimuth_deg):
