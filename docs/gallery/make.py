@@ -48,9 +48,9 @@ PICTURES = [
     Picture(
         "snapshot",
         "docs/snapshot.png",
-        "The Panda reaches around a pillar to the green target: its tool's path in purple, three earlier "
+        "The Panda reaches around a pillar to the green target: its tool's path in purple, two earlier "
         "poses ghosted in blue (the README picture).",
-        ["run", "box_reach", "--snapshot", "{out}"],
+        ["run", "box_reach", "--ghosts", "2", "--snapshot", "{out}"],
         ["--duration", "0.6"],
     ),
     Picture(

@@ -86,3 +86,27 @@ def test_motion_picks_ghosts_along_the_path():
 def test_the_picture_is_bright(panda, scene):
     plain = scene[-1]
     assert plain.mean() > 150  # a light sky and floor, not a dark room
+
+
+@pytest.mark.parametrize("name", ["ur5", "so100"])
+def test_ghosts_of_other_arms(name):
+    import warnings
+
+    import robots
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        robot = robots.load(name)
+    ghost = robot.home.copy()
+    ghost[0] += 1.0  # swung about the base
+    view = snapshot_view(robot, robot.home, [], ghosts=[ghost], aspect=W / H)
+    plain = render_array(robot, robot.home, [], width=W, height=H, view=view).astype(int)
+    drawn = render_array(robot, robot.home, [], width=W, height=H, view=view, ghosts=[ghost]).astype(int)
+    changed = np.abs(drawn - plain).max(axis=2) > 25
+    assert changed.sum() > 300
+    assert (drawn[..., 2] - drawn[..., 0] > 15)[changed].mean() > 0.6  # translucent blue
+    centers, _ = sphere_world(robot, ghost)
+    rows, cols = np.nonzero(changed)
+    pixels = _pixels(view, centers)
+    assert pixels[:, 0].min() - 30 < rows.mean() < pixels[:, 0].max() + 30
+    assert pixels[:, 1].min() - 30 < cols.mean() < pixels[:, 1].max() + 30
