@@ -7,8 +7,8 @@ Run from the repository root::
     python docs/gallery/make.py --quick --out DIR  # short runs and coarse figures, written to DIR
 
 Each picture is one ``rmp`` command (run with this interpreter, on this checkout), the same one the gallery
-page shows. Every PNG is then kept small: at most :data:`MAX_WIDTH_PX` wide (resized if wider) and, if
-still above :data:`MAX_BYTES`, stored with a 256-colour palette.
+page shows. Every PNG is then kept small: at most :data:`MAX_WIDTH_PX` wide and :data:`MAX_BYTES` big
+(:func:`shrink`).
 """
 
 from __future__ import annotations
@@ -152,21 +152,31 @@ def shown_command(picture: Picture) -> str:
 
 
 def shrink(path: Path) -> tuple[int, int, int]:
-    """Resize ``path`` to at most :data:`MAX_WIDTH_PX` wide and palette it if above :data:`MAX_BYTES`."""
+    """Keep ``path`` at most :data:`MAX_WIDTH_PX` wide and :data:`MAX_BYTES` big; return width, height, bytes.
+
+    A wider picture is resized; one still too big is stored with a 256-colour palette, and halved in size
+    until it fits.
+    """
     from PIL import Image
 
     image = Image.open(path)
     image.load()
-    if image.width > MAX_WIDTH_PX:
-        height = round(image.height * MAX_WIDTH_PX / image.width)
-        image = image.convert("RGB").resize((MAX_WIDTH_PX, height), Image.Resampling.LANCZOS)
-    buffer = io.BytesIO()
-    image.save(buffer, format="PNG", optimize=True)
-    if buffer.tell() > MAX_BYTES:
+    width = min(image.width, MAX_WIDTH_PX)
+    palette = False
+    while True:
+        height = round(image.height * width / image.width)
+        shown = image if width == image.width else image.convert("RGB").resize((width, height), Image.LANCZOS)
+        if palette:
+            shown = shown.convert("RGB").quantize(256)
         buffer = io.BytesIO()
-        image.convert("RGB").quantize(256).save(buffer, format="PNG", optimize=True)
+        shown.save(buffer, format="PNG", optimize=True)
+        if buffer.tell() <= MAX_BYTES:
+            break
+        if palette:
+            width //= 2
+        palette = True
     path.write_bytes(buffer.getvalue())
-    return image.width, image.height, buffer.tell()
+    return shown.width, shown.height, buffer.tell()
 
 
 def make(picture: Picture, out: Path, quick: bool, share: str) -> None:

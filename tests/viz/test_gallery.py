@@ -2,6 +2,7 @@
 
 import importlib.util
 import re
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -15,8 +16,12 @@ ROOT = Path(__file__).resolve().parents[2]
 def gallery():
     spec = importlib.util.spec_from_file_location("gallery_make", ROOT / "docs" / "gallery" / "make.py")
     module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    sys.modules[spec.name] = module  # dataclasses look their module up there
+    try:
+        spec.loader.exec_module(module)
+        yield module
+    finally:
+        sys.modules.pop(spec.name, None)
 
 
 def test_every_picture_is_listed_once_with_a_command(gallery):
@@ -35,13 +40,16 @@ def test_every_picture_is_listed_once_with_a_command(gallery):
 
 
 def test_shrink_keeps_pictures_small(gallery, tmp_path):
+    smooth = np.linspace(0, 255, 1500 * 900 * 3).reshape(900, 1500, 3).astype(np.uint8)
     noise = np.random.default_rng(0).integers(0, 256, (900, 1500, 3), dtype=np.uint8)
-    path = tmp_path / "big.png"
-    Image.fromarray(noise).save(path)
-    width, height, size = gallery.shrink(path)
-    image = Image.open(path)
-    assert (width, height) == image.size == (1000, 600)
-    assert size == path.stat().st_size <= gallery.MAX_BYTES
+    for name, pixels in (("smooth", smooth), ("noise", noise)):
+        path = tmp_path / f"{name}.png"
+        Image.fromarray(pixels).save(path)
+        width, height, size = gallery.shrink(path)
+        image = Image.open(path)
+        assert (width, height) == image.size and abs(width / height - 1500 / 900) < 0.01
+        assert width == 1000 if name == "smooth" else width <= 1000
+        assert size == path.stat().st_size <= gallery.MAX_BYTES
 
 
 def test_unknown_names_are_refused(gallery, tmp_path, capsys):
