@@ -8,6 +8,7 @@ A :class:`Node` is a user-defined map on another map's output (the nodes of the 
 from rmp.maps.base import TaskMap, TaskState, empty_state
 from rmp.maps.check import NodeCheck, check
 from rmp.maps.coal_distance import GeometryPairDistance
+from rmp.maps.culled_distance import CulledPairDistance
 from rmp.maps.frame_axis import FrameAxes
 from rmp.maps.frame_position import FramePosition
 from rmp.maps.joints import JointLimitDistance, JointSpace
@@ -15,6 +16,7 @@ from rmp.maps.node import Node
 from rmp.maps.sphere_distance import SphereObstacleDistance
 
 __all__ = [
+    "CulledPairDistance",
     "FrameAxes",
     "FramePosition",
     "GeometryPairDistance",

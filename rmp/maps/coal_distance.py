@@ -30,6 +30,10 @@ class GeometryPairDistance:
 
     GJK/EPA run to ``tolerance`` [m] (coal's default 1e-6 is too coarse to differentiate). Only pairs closer
     than ``cutoff`` [m] become tasks; ``min_distance`` is the smallest over all pairs.
+
+    :class:`rmp.maps.CulledPairDistance` gives the same tasks and skips coal on the pairs that bounding
+    capsules put beyond the cutoff (the self-collision leaf's default); this map runs coal on every pair
+    every step (pass it as ``SelfCollisionAvoidance(task_map=...)`` to use it).
     """
 
     def __init__(
@@ -85,16 +89,26 @@ class GeometryPairDistance:
         self.pairs = active
         if active.size == 0:
             return empty_state(1, self._nv)
-        chosen = [results[k] for k in active.tolist()]
-        wa = np.array([r.getNearestPoint1() for r in chosen])
-        wb = np.array([r.getNearestPoint2() for r in chosen])
-        n = np.array([r.normal for r in chosen])
-        joints = np.concatenate([self._joint_a[active], self._joint_b[active]])
-        p_dot, J, jdv = kinematics.point_terms(joints, np.concatenate([wa, wb]))
-        A = active.size
-        rel_J = J[A:] - J[:A]
-        x = distances[active]
-        J_x = np.einsum("ai,ain->an", n, rel_J)
-        xd = np.einsum("ai,ai->a", n, p_dot[A:] - p_dot[:A])
-        c = np.einsum("ai,ai->a", n, jdv[A:] - jdv[:A])
-        return TaskState(x[:, None], xd[:, None], J_x[:, None, :], c[:, None])
+        return pair_state(kinematics, results, active, distances[active], self._joint_a, self._joint_b)
+
+
+def pair_state(
+    kinematics: Kinematics, results, active: np.ndarray, x: np.ndarray, joint_a, joint_b
+) -> TaskState:
+    """The ``(A, 1)`` task state of the pairs ``active`` (A,) from coal's distance ``results`` (one per pair).
+
+    ``x`` (A,) holds their distances [m], ``joint_a`` and ``joint_b`` the parent joint of each pair member
+    (over all pairs). Jacobian and curvature as in :class:`GeometryPairDistance`.
+    """
+    chosen = [results[k] for k in active.tolist()]
+    wa = np.array([r.getNearestPoint1() for r in chosen])
+    wb = np.array([r.getNearestPoint2() for r in chosen])
+    n = np.array([r.normal for r in chosen])
+    joints = np.concatenate([joint_a[active], joint_b[active]])
+    p_dot, J, jdv = kinematics.point_terms(joints, np.concatenate([wa, wb]))
+    A = active.size
+    rel_J = J[A:] - J[:A]
+    J_x = np.einsum("ai,ain->an", n, rel_J)
+    xd = np.einsum("ai,ai->a", n, p_dot[A:] - p_dot[:A])
+    c = np.einsum("ai,ai->a", n, jdv[A:] - jdv[:A])
+    return TaskState(x[:, None], xd[:, None], J_x[:, None, :], c[:, None])
