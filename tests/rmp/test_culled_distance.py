@@ -1,0 +1,223 @@
+"""The self-collision map with a capsule broad phase: conservative bounds, coal's tasks, derivatives."""
+
+from __future__ import annotations
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import rmp
+from rmp.kinematics import Kinematics
+from rmp.maps import CulledPairDistance, GeometryPairDistance
+from rmp.maps.capsule_bounds import bounding_capsule, segment_point_distances
+from tests.conftest import random_state
+from tests.robots.conftest import arm, arm_path, path_robot, ur5_path_robot  # noqa: F401 (fixtures)
+
+CUTOFF = 0.05
+H = 1e-6
+
+
+def _maps(robot, cutoff=CUTOFF):
+    kin = Kinematics(robot.model)
+    culled = CulledPairDistance(robot.collision_model, robot.self_collision_pairs, cutoff=cutoff)
+    reference = GeometryPairDistance(robot.collision_model, robot.self_collision_pairs, cutoff=cutoff)
+    culled.bind(kin)
+    reference.bind(kin)
+    return kin, culled, reference
+
+
+def _states(robot, count, seed):
+    rng = np.random.default_rng(seed)
+    return [random_state(robot, rng, margin=0.05) for _ in range(count)]
+
+
+def test_capsules_hold_the_shapes():
+    """Each fitted capsule holds its shape: hull vertices, box corners and round primitives' surfaces."""
+    rng = np.random.default_rng(0)
+    points = rng.normal(size=(200, 3)) * [0.1, 0.03, 0.02] + [0.2, -0.1, 0.05]
+    shapes = {
+        "convex": (coal.Convex.convexHull(list(points), False, None), points),
+        "box": (
+            coal.Box(0.3, 0.1, 0.05),
+            np.array([[x, y, z] for x in (-0.15, 0.15) for y in (-0.05, 0.05) for z in (-0.025, 0.025)]),
+        ),
+    }
+    for name, (shape, vertices) in shapes.items():
+        a, b, r = bounding_capsule(shape)
+        assert segment_point_distances(a, b, vertices).max() <= r, name
+    a, b, r = bounding_capsule(coal.Cylinder(0.04, 0.3))
+    angle = rng.uniform(0, 2 * np.pi, 100)
+    rim = np.column_stack([0.04 * np.cos(angle), 0.04 * np.sin(angle), rng.choice([-0.15, 0.15], 100)])
+    assert segment_point_distances(a, b, rim).max() <= r
+    assert r == pytest.approx(0.04, abs=1e-8) and np.linalg.norm(b - a) == pytest.approx(0.3)
+
+
+def test_a_long_hull_gets_a_long_thin_capsule():
+    """The fit follows the shape: a 40 cm rod of 2 cm thickness is not bounded by one 20 cm sphere."""
+    rng = np.random.default_rng(1)
+    rod = np.column_stack([rng.uniform(-0.2, 0.2, 300), rng.uniform(-0.01, 0.01, (300, 2))])
+    a, b, r = bounding_capsule(coal.Convex.convexHull(list(rod), False, None))
+    assert r < 0.02 and np.linalg.norm(b - a) > 0.35
+
+
+def test_bounds_never_exceed_coal_distances(every_robot):
+    """Over random states of every arm, no pair's capsule bound is above coal's distance of the hulls."""
+    kin = Kinematics(every_robot.model)
+    culled = CulledPairDistance(every_robot.collision_model, every_robot.self_collision_pairs)
+    every = GeometryPairDistance(every_robot.collision_model, every_robot.self_collision_pairs)
+    culled.bind(kin)
+    every.bind(kin)
+    for q, v in _states(every_robot, 40, seed=0):
+        kin.compute(q, v)
+        culled.compute(kin)
+        every.compute(kin)
+        distances = np.array([r.min_distance for r in every.geometry_data.distanceResults])
+        assert np.all(culled.bounds <= distances + 1e-9)
+
+
+def test_same_tasks_as_coal_on_every_pair(every_robot):
+    """From the same (cold) start, the task state is coal's on all pairs, bit for bit, and the minimum too."""
+    active = 0
+    for q, v in _states(every_robot, 25, seed=1):
+        kin, culled, reference = _maps(every_robot)
+        kin.compute(q, v)
+        got, want = culled.compute(kin), reference.compute(kin)
+        np.testing.assert_array_equal(culled.pairs, reference.pairs)
+        for a, b in zip(got, want, strict=True):
+            np.testing.assert_array_equal(a, b)
+        assert culled.min_distance == reference.min_distance
+        assert set(culled.pairs.tolist()) <= set(culled.candidates.tolist())
+        active += len(culled.pairs) > 0
+    assert active > 0  # the check saw tasks, not only empty states
+
+
+def test_far_states_skip_coal_and_still_know_the_minimum(panda):
+    """At home no pair is a candidate; ``min_distance`` is then computed on demand, exactly."""
+    kin, culled, reference = _maps(panda)
+    kin.compute(panda.home, np.zeros(panda.nv))
+    assert culled.compute(kin).count == 0 and culled.candidates.size == 0
+    reference.compute(kin)
+    assert CUTOFF < culled.min_bound <= culled.min_distance == reference.min_distance
+
+
+def test_reading_the_minimum_does_not_change_the_next_step(panda):
+    """``min_distance`` runs coal on its own data: the next step's tasks are the same whether it was read."""
+    states = _states(panda, 30, seed=2)
+    runs = []
+    for read in (False, True):
+        kin, culled, _ = _maps(panda)
+        out = []
+        for q, v in states:
+            kin.compute(q, v)
+            out.append([a.copy() for a in culled.compute(kin)])
+            if read:
+                culled.min_distance  # noqa: B018
+        runs.append(out)
+    for a, b in zip(*runs, strict=True):
+        for x, y in zip(a, b, strict=True):
+            np.testing.assert_array_equal(x, y)
+
+
+def _active_state(robot, seed):
+    for q, v in _states(robot, 200, seed):
+        kin, culled, _ = _maps(robot)
+        kin.compute(q, v)
+        state = culled.compute(kin)
+        if np.any(state.x[:, 0] > 1e-3):
+            return q, v
+    pytest.fail("no random state with a pair inside the cutoff")
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_jacobian_by_finite_differences(path_robot, seed):  # noqa: F811
+    """``J`` is the derivative of the distances (separated pairs; robots loaded by URDF path)."""
+    q, v = _active_state(path_robot, seed)
+    kin, culled, _ = _maps(path_robot)
+
+    def distances(qq):
+        kin.compute(qq, v)
+        state = culled.compute(kin)
+        return dict(zip(culled.pairs.tolist(), state.x[:, 0].tolist(), strict=True))
+
+    kin.compute(q, v)
+    state = culled.compute(kin)
+    pairs, x, J = culled.pairs.copy(), state.x[:, 0].copy(), state.J[:, 0, :].copy()
+    objects = path_robot.collision_model.geometryObjects
+    round_shapes = (coal.Cylinder, coal.Sphere, coal.Capsule)
+    rng = np.random.default_rng(seed)
+    for _ in range(3):
+        dq = rng.normal(size=path_robot.nv)
+        dq /= np.linalg.norm(dq)
+        for i, k in enumerate(pairs.tolist()):
+            if x[i] <= 1e-3:
+                continue
+            pair = culled.geometry_model.collisionPairs[k]
+            round_pair = isinstance(objects[pair.first].geometry, round_shapes) or isinstance(
+                objects[pair.second].geometry, round_shapes
+            )
+            step = 1e-4 if round_pair else H  # GJK on round shapes is accurate to its tolerance only
+            plus, minus = distances(q + step * dq), distances(q - step * dq)
+            if k in plus and k in minus:
+                fd = (plus[k] - minus[k]) / (2 * step)
+                assert fd == pytest.approx(J[i] @ dq, abs=1e-5 if round_pair else 1e-6)
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_curvature_is_the_material_point_term(path_robot, seed):  # noqa: F811
+    """``Jdot v`` is ``n^T (a_b - a_a)`` for the witness points moving with their links, by differences."""
+    q, v = _active_state(path_robot, seed)
+    kin, culled, _ = _maps(path_robot)
+    kin.compute(q, v)
+    state = culled.compute(kin)
+    results = culled.geometry_data.distanceResults
+    data, model = path_robot.model.createData(), path_robot.model
+    for i, k in enumerate(culled.pairs.tolist()):
+        r = results[k]
+        pair = culled.geometry_model.collisionPairs[k]
+        joints = [culled.geometry_model.geometryObjects[g].parentJoint for g in (pair.first, pair.second)]
+        pin.forwardKinematics(model, data, q)
+        local = [
+            data.oMi[j].actInv(p)
+            for j, p in zip(joints, (r.getNearestPoint1(), r.getNearestPoint2()), strict=True)
+        ]
+
+        def velocities(t, joints=joints, local=local):
+            qq = q + t * v
+            pin.forwardKinematics(model, data, qq, v)
+            out = []
+            for j, p in zip(joints, local, strict=True):
+                twist = pin.getVelocity(model, data, j, pin.LOCAL)
+                out.append(data.oMi[j].rotation @ (twist.linear + np.cross(twist.angular, p)))
+            return out
+
+        (pa, pb), (ma, mb) = velocities(H), velocities(-H)
+        accel_a, accel_b = (pa - ma) / (2 * H), (pb - mb) / (2 * H)
+        assert state.Jdv[i, 0] == pytest.approx(r.normal @ (accel_b - accel_a), abs=1e-5)
+
+
+def test_leaf_uses_the_culled_map_and_takes_the_reference_map(panda):
+    """The default leaf and the leaf on the all-pairs map give the same acceleration, state by state."""
+
+    def flows():
+        default = rmp.leaves.SelfCollisionAvoidance()
+        explicit = rmp.leaves.SelfCollisionAvoidance(
+            task_map=GeometryPairDistance(panda.collision_model, panda.self_collision_pairs, cutoff=CUTOFF)
+        )
+        return [rmp.Flow(panda, leaves=[leaf, rmp.leaves.Damping()]) for leaf in (default, explicit)]
+
+    culled, every = flows()
+    assert isinstance(culled.leaves[0].map, CulledPairDistance)
+    assert isinstance(every.leaves[0].map, GeometryPairDistance)
+    active = 0
+    for q, v in _states(panda, 40, seed=3):
+        culled, every = flows()
+        np.testing.assert_array_equal(culled.step(q, v), every.step(q, v))
+        assert culled.leaves[0].last_min_distance == every.leaves[0].last_min_distance
+        active += culled.leaves[0].last.task.count > 0
+    assert active > 0
+
+
+def test_unknown_geometry_is_a_typed_error(panda):
+    with pytest.raises(rmp.errors.InvalidGain, match="valid geometries"):
+        CulledPairDistance(panda.collision_model, [("panda_link0_0", "nope")])
