@@ -13,6 +13,12 @@ Cases:
 - ``wasserstein_S``: ``reach_avoid`` with 5 obstacles where S leaves are stochastic (exploration noise on the
   tool target, a second target on the wrist, a tool-axis target and the posture), resolved by
   :class:`rmp.Wasserstein` with K samples (the ``samples`` key of those rows holds K, ``obstacles`` is 5);
+- ``self_collision``: ``reach`` + self-collision avoidance (every SRDF-allowed link pair of the Panda; the
+  culled coal map, :class:`rmp.maps.CulledPairDistance`) at the states near home;
+  ``self_collision_near`` the same at seeded states where at least one link pair is within the leaf's
+  radius (coal runs there); ``self_collision_coal`` and ``self_collision_coal_near`` the same with the
+  all-pairs map (:class:`rmp.maps.GeometryPairDistance`, coal on every pair every step). The leaf's own
+  cost is the row minus ``reach``;
 - ``suite_METHOD``: the flow the trap and clutter suites run for a Wasserstein method of
   :data:`scenarios.traps.METHODS` (every leaf of the scenario and its proposal leaves) on a trap scenario,
   from states near the wall where the proposals are active (``samples`` holds K, ``obstacles`` the trap's
@@ -174,6 +180,7 @@ def run(calls: int = 2000, resolvers: Iterable[str] = tuple(RESOLVER_FACTORIES),
             lambda i, f=flow, a=sq, b=sv, c=m: f.step(a[i % c], b[i % c]), max(calls // 10, 50), warmup=20
         )
         yield BenchRow(f"suite_{method}", "wasserstein", count, *stats, samples=flow.resolver.n_samples)
+    yield from self_collision_rows(robot, qs, vs, calls)
 
 
 SUITE_METHODS = ("wasserstein-sample", "wasserstein-sample-body")
@@ -204,3 +211,53 @@ def suite_flow(method: str):
     if not qs:
         qs, vs = [robot.home], [np.zeros(robot.nv)]
     return flow, np.array(qs), np.array(vs), len(setup.scenario.obstacles)
+
+
+SELF_COLLISION_CASES = (
+    "self_collision",
+    "self_collision_near",
+    "self_collision_coal",
+    "self_collision_coal_near",
+)
+
+
+def self_collision_flow(robot, all_pairs: bool = False):
+    """``reach`` plus self-collision avoidance (the culled map, or coal on every pair if ``all_pairs``)."""
+    leaf = rmp.leaves.SelfCollisionAvoidance()
+    if all_pairs:
+        radius = leaf.metric_modulation_radius
+        leaf = rmp.leaves.SelfCollisionAvoidance(
+            task_map=rmp.maps.GeometryPairDistance(robot.collision_model, robot.self_collision_pairs, radius)
+        )
+    flow = reach_flow(robot, rmp.Deterministic(), None)
+    flow.add(leaf)
+    return flow
+
+
+def near_states(robot, count: int = 64, seed: int = 0):
+    """Seeded states within the joint limits where at least one link pair is within the leaf's radius."""
+    rng = np.random.default_rng([seed, 0x5E1F])
+    flow = self_collision_flow(robot)
+    leaf = flow.leaves[-1]
+    low, high = np.maximum(robot.q_min, -np.pi), np.minimum(robot.q_max, np.pi)
+    qs, vs = [], []
+    while len(qs) < count:
+        q, v = rng.uniform(low, high), rng.uniform(-0.5, 0.5, robot.nv)
+        flow.step(q, v)
+        if leaf.last.task.count:
+            qs.append(q)
+            vs.append(v)
+    return np.array(qs), np.array(vs)
+
+
+def self_collision_rows(robot, qs, vs, calls: int):
+    """The :data:`SELF_COLLISION_CASES` rows (deterministic resolver): near home and near self-contact."""
+    near_q, near_v = near_states(robot)
+    for all_pairs, suffix in ((False, ""), (True, "_coal")):
+        for states_q, states_v, where in ((qs, vs, ""), (near_q, near_v, "_near")):
+            flow = self_collision_flow(robot, all_pairs)
+            m = len(states_q)
+            stats = time_calls(
+                lambda i, f=flow, a=states_q, b=states_v, c=m: f.step(a[i % c], b[i % c]), calls
+            )
+            yield BenchRow(f"self_collision{suffix}{where}", "deterministic", 0, *stats)

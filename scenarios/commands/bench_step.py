@@ -20,7 +20,9 @@ def register(subparsers) -> None:
             "as a box ('reach_box'), a point cloud of 1k/10k/100k points ('reach_cloud') and a mesh of "
             "1k/10k triangles ('reach_mesh'), the cost of a new 100k-point frame ('cloud_update'); and the "
             "Wasserstein resolver with 1, 2 and 4 stochastic leaves and K = 16, 32, 64 samples "
-            "('wasserstein_S' rows, K in the samples column)."
+            "('wasserstein_S' rows, K in the samples column); 'reach' plus self-collision avoidance near "
+            "home and near self-contact, culled and on every pair ('self_collision', 'self_collision_near', "
+            "'self_collision_coal', 'self_collision_coal_near')."
         ),
     )
     parser.add_argument("--calls", type=int, default=2000, help="timed calls per case (default 2000)")

@@ -5,7 +5,13 @@ from __future__ import annotations
 import json
 
 from scenarios.cli import main
-from scenarios.step_bench import OBSTACLE_COUNTS, SAMPLE_COUNTS, STOCHASTIC_COUNTS, SUITE_METHODS
+from scenarios.step_bench import (
+    OBSTACLE_COUNTS,
+    SAMPLE_COUNTS,
+    SELF_COLLISION_CASES,
+    STOCHASTIC_COUNTS,
+    SUITE_METHODS,
+)
 
 
 def test_bench_step_json_lists_every_case(capsys):
@@ -29,6 +35,7 @@ def test_bench_step_json_lists_every_case(capsys):
     assert {(f"wasserstein_{s}", 5, k) for s in STOCHASTIC_COUNTS for k in SAMPLE_COUNTS} == stochastic
     suite = {(row["case"], row["samples"]) for row in rows if row["case"].startswith("suite_")}
     assert {(f"suite_{m}", 32) for m in SUITE_METHODS} == suite
+    assert {(case, "deterministic", 0) for case in SELF_COLLISION_CASES} <= cases
 
 
 def test_bench_step_rejects_too_few_calls(capsys):
