@@ -20,10 +20,10 @@ Each physics step is one pass of MuJoCo's pipeline: ``mj_step2`` (torque in, int
 (kinematics, mass matrix, bias and passive forces at the new state), so between steps ``data`` is always
 fresh at ``(q, v)``.
 
-Obstacles are detected, never felt: :meth:`Simulator.robot_obstacle_contacts` runs MuJoCo's collision
-detection at the current state and lists every robot geom touching or penetrating an obstacle, with its
-signed distance (negative = penetration depth); :meth:`Simulator.min_clearance` gives the distance when
-there is none. :meth:`Simulator.collided` is the ground truth for a scenario's
+Obstacles are detected, never felt (:mod:`scenarios.contacts`): :meth:`Simulator.robot_obstacle_contacts`
+runs MuJoCo's collision detection at the current state and lists every robot geom touching or penetrating
+an obstacle, with its signed distance (negative = penetration depth); :meth:`Simulator.min_clearance` gives
+the distance when there is none. :meth:`Simulator.collided` is the ground truth for a scenario's
 "collided". Moving obstacles are mocap bodies posed with :meth:`Simulator.set_obstacle_pose`.
 
 The runner's loop::
@@ -38,51 +38,33 @@ The runner's loop::
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Iterable, Sequence
-from typing import NamedTuple
 
 import mujoco
 import numpy as np
 
 from rmp.errors import NonFiniteError, RmpError, ShapeError
-from robots.mujoco_model import (
-    EE_SITE,
-    FLOOR,
-    OBSTACLE_PREFIX,
-    ROBOT_BIT,
-    build_model,
-    detect_contacts,
-    matrix_to_quat,
-    obstacle_name,
-    obstacle_pose,
-)
+from robots.mujoco_model import EE_SITE, build_model, matrix_to_quat, obstacle_pose
 from robots.robot import Robot
+from scenarios.clock import StepTimer
+from scenarios.contacts import FLOOR_INDEX, Contact, ContactQueries
 
-FLOOR_INDEX = -1
-"""Obstacle index that :class:`Contact` uses for the floor."""
+__all__ = [
+    "FLOOR_INDEX",
+    "Contact",
+    "SimulationError",
+    "Simulator",
+    "StepTimer",
+    "control_steps",
+    "joint_limit_violations",
+]
 
 
 class SimulationError(RmpError, ValueError):
     """A simulator set up or driven with invalid arguments; the message lists the valid choices."""
 
 
-class Contact(NamedTuple):
-    """A robot geom near or touching an obstacle.
-
-    Attributes:
-        geom: name of the robot geom (its link name, ``link_1``, ... for a link's further geoms).
-        obstacle: index of the obstacle in the simulator's list, :data:`FLOOR_INDEX` for the floor.
-        distance: signed distance [m]; negative = penetration depth.
-
-    """
-
-    geom: str
-    obstacle: int
-    distance: float
-
-
-class Simulator:
+class Simulator(ContactQueries):
     """A robot among obstacles in MuJoCo, driven by commanded joint accelerations.
 
     Args:
@@ -136,28 +118,6 @@ class Simulator:
         self._contacts: list[Contact] | None = None
         self._kinematics_stale = False
         self.reset()
-
-    def _index_geoms(self) -> None:
-        """Map each geom id to its role: robot geom (-2), floor (-1) or obstacle index."""
-        model = self._model
-        self._geom_obstacle = np.full(model.ngeom, -2, dtype=int)
-        self._geom_names = [model.geom(i).name for i in range(model.ngeom)]
-        for i in range(model.ngeom):
-            if self._geom_names[i] == FLOOR:
-                self._geom_obstacle[i] = FLOOR_INDEX
-        self._obstacle_geoms = np.array(
-            [model.geom(obstacle_name(i)).id for i in range(len(self._obstacles))], dtype=int
-        )
-        self._geom_obstacle[self._obstacle_geoms] = np.arange(len(self._obstacles))
-        for i in range(model.ngeom):  # the further geoms of a mesh obstacle (one per piece)
-            body = model.body(model.geom_bodyid[i]).name
-            if body.startswith(OBSTACLE_PREFIX) and self._geom_obstacle[i] == -2:
-                self._geom_obstacle[i] = int(body[len(OBSTACLE_PREFIX) :])
-        self._all_obstacle_geoms = np.flatnonzero(self._geom_obstacle >= 0)
-        self._robot_geoms = np.flatnonzero(model.geom_contype & ROBOT_BIT)
-        self._mocap = {
-            i: int(model.body_mocapid[model.geom_bodyid[self._obstacle_geoms[i]]]) for i in self._moving
-        }
 
     # ------------------------------------------------------------------ state
 
@@ -345,49 +305,6 @@ class Simulator:
             mujoco.mj_kinematics(self._model, self._data)
             self._kinematics_stale = False
 
-    # ------------------------------------------------------------------ contacts
-
-    def contacts(self) -> list[Contact]:
-        """Return each robot geom touching or penetrating an obstacle or the floor, at the current state."""
-        if self._contacts is None:
-            self._refresh_kinematics()
-            count = detect_contacts(self._model, self._data)
-            found = []
-            if count:
-                pairs = self._data.contact.geom[:count]
-                distances = self._data.contact.dist[:count]
-                for (g1, g2), distance in zip(pairs, distances, strict=True):
-                    robot, other = (g1, g2) if self._geom_obstacle[g1] == -2 else (g2, g1)
-                    found.append(
-                        Contact(self._geom_names[robot], int(self._geom_obstacle[other]), float(distance))
-                    )
-            self._contacts = found
-        return list(self._contacts)
-
-    def robot_obstacle_contacts(self) -> list[Contact]:
-        """Return the contacts between robot geoms and obstacles (the floor excluded)."""
-        return [contact for contact in self.contacts() if contact.obstacle >= 0]
-
-    def collided(self) -> bool:
-        """Return whether any robot geom penetrates an obstacle (signed distance < 0; the floor excluded)."""
-        return any(contact.distance < 0.0 for contact in self.robot_obstacle_contacts())
-
-    def min_clearance(self, distmax: float = 1.0) -> float:
-        """Return the smallest signed distance [m] between robot geoms and obstacles, at most ``distmax``.
-
-        MuJoCo's ``mj_geomDistance`` on every robot-geom/obstacle pair (convex hulls of meshes); costs a few
-        microseconds per pair. ``inf`` without obstacles.
-        """
-        if not len(self._obstacle_geoms):
-            return math.inf
-        self._refresh_kinematics()
-        model, data = self._model, self._data
-        best = float(distmax)
-        for obstacle in self._all_obstacle_geoms:
-            for geom in self._robot_geoms:
-                best = min(best, mujoco.mj_geomDistance(model, data, int(geom), int(obstacle), best, None))
-        return best
-
     # ------------------------------------------------------------------ limits
 
     def joint_limit_violations(self, q=None, tolerance: float = 0.0) -> int:
@@ -430,38 +347,3 @@ def control_steps(duration: float, control_dt: float) -> int:
     if not math.isfinite(duration) or duration < 0.0:
         raise SimulationError(f"duration must be a non-negative finite time [s], got {duration}")
     return math.ceil(duration / control_dt - 1e-9)
-
-
-class StepTimer:
-    """Wall-clock cost of a repeated call (e.g. the controller's ``flow.step``), in microseconds.
-
-    >>> timer = StepTimer()
-    >>> with timer:
-    ...     pass
-    >>> timer.count
-    1
-    """
-
-    def __init__(self):
-        self.count = 0
-        self.total_us = 0.0
-        self.max_us = 0.0
-        self._start = 0
-
-    def __enter__(self) -> StepTimer:
-        self._start = time.perf_counter_ns()
-        return self
-
-    def __exit__(self, *exc) -> None:
-        elapsed = (time.perf_counter_ns() - self._start) * 1e-3
-        self.count += 1
-        self.total_us += elapsed
-        self.max_us = max(self.max_us, elapsed)
-
-    @property
-    def mean_us(self) -> float:
-        """Mean cost of a call [us] (0 before the first)."""
-        return self.total_us / self.count if self.count else 0.0
-
-    def __repr__(self) -> str:
-        return f"StepTimer(count={self.count}, mean_us={self.mean_us:.1f}, max_us={self.max_us:.1f})"
