@@ -28,6 +28,7 @@ use (see :mod:`rmp.kernels`), so that compilation never counts in the step times
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from collections.abc import Sequence
@@ -87,38 +88,57 @@ class RunResult:
 
 
 class _Recorder:
-    """Preallocated per-step arrays, truncated to the steps that ran."""
+    """Preallocated per-step arrays, truncated to the steps that ran.
 
-    def __init__(self, steps: int, nq: int, nv: int, n_obstacles: int):
+    The loop writes row ``k`` of each array in place. Obstacle positions are written per step only for the
+    moving obstacles; the static ones are filled in once, in :meth:`series`.
+    """
+
+    def __init__(self, steps: int, nq: int, nv: int, obstacles: Sequence, moving: Sequence[int]):
         self.count = 0
-        self.arrays = {
-            "t": np.zeros(steps),
-            "q": np.zeros((steps, nq)),
-            "v": np.zeros((steps, nv)),
-            "qdd": np.zeros((steps, nv)),
-            "ee_position": np.zeros((steps, 3)),
-            "ee_rotation": np.zeros((steps, 3, 3)),
-            "position_error": np.zeros(steps),
-            "orientation_error": np.zeros(steps),
-            "clearance": np.zeros(steps),
-            "contact": np.zeros(steps, dtype=bool),
-            "active_target": np.zeros(steps, dtype=int),
-            "step_us": np.zeros(steps),
-            "obstacle_positions": np.zeros((steps, n_obstacles, 3)),
-            "true_clearance": np.full(steps, np.nan),
-        }
-
-    def row(self, **values) -> None:
-        k = self.count
-        for key, value in values.items():
-            self.arrays[key][k] = value
-        self.count += 1
+        self.t = np.zeros(steps)
+        self.q = np.zeros((steps, nq))
+        self.v = np.zeros((steps, nv))
+        self.qdd = np.zeros((steps, nv))
+        self.ee_position = np.zeros((steps, 3))
+        self.ee_rotation = np.zeros((steps, 3, 3))
+        self.position_error = np.zeros(steps)
+        self.orientation_error = np.zeros(steps)
+        self.clearance = np.zeros(steps)
+        self.contact = np.zeros(steps, dtype=bool)
+        self.active_target = np.zeros(steps, dtype=int)
+        self.step_us = np.zeros(steps)
+        self.obstacle_positions = np.zeros((steps, len(obstacles), 3))
+        self.true_clearance = np.full(steps, np.nan)
+        self._static = [(i, ob.position) for i, ob in enumerate(obstacles) if i not in set(moving)]
 
     def series(self, has_obstacles: bool) -> dict[str, np.ndarray]:
-        out = {key: value[: self.count].copy() for key, value in self.arrays.items()}
+        n = self.count
+        out = {key: getattr(self, key)[:n].copy() for key in SERIES_KEYS}
+        for i, position in self._static:
+            out["obstacle_positions"][:, i] = position
         if not has_obstacles:
-            out["clearance"] = np.full(self.count, np.inf)
+            out["clearance"] = np.full(n, np.inf)
         return out
+
+
+#: the keys of :attr:`RunResult.series`, in order
+SERIES_KEYS = (
+    "t",
+    "q",
+    "v",
+    "qdd",
+    "ee_position",
+    "ee_rotation",
+    "position_error",
+    "orientation_error",
+    "clearance",
+    "contact",
+    "active_target",
+    "step_us",
+    "obstacle_positions",
+    "true_clearance",
+)
 
 
 def _dominant(flow, q, v) -> str | None:
@@ -200,7 +220,7 @@ def run_scenario(
     injector = FaultInjector(faults, seed)
     steps = control_steps(duration_s, dt)
     obstacles = list(setup.obstacles)
-    record = _Recorder(steps, robot.nq, robot.nv, len(obstacles))
+    record = _Recorder(steps, robot.nq, robot.nv, obstacles, sorted(setup.motions))
     holds = [g.hold_s for g in goals]
     holds[-1] = max(holds[-1], scenario.hold_s)
     tracker = GoalTracker(holds)
@@ -215,6 +235,8 @@ def run_scenario(
     position_error = orientation_error = 0.0
     position, rotation = sim.ee_pose()
     command, statuses = None, dict.fromkeys(("ok", "stale", "invalid", "braking", "dropped"), 0)
+    collision_leaf, qpos, qvel = setup.collision_leaf, sim.data.qpos, sim.data.qvel
+    clock = time.perf_counter_ns
     wall_start = time.perf_counter()
     try:
         for k in range(steps):
@@ -226,53 +248,47 @@ def run_scenario(
                     sim.set_obstacle(i, obstacles[i])
                     truth.move(i, obstacles[i])
                 if not scenario.cameras:
-                    setup.collision_leaf.update(obstacles)
+                    collision_leaf.update(obstacles)
                 for proposal in (setup.detour_leaf, setup.body_detour_leaf):
                     if proposal is not None and not scenario.cameras:
                         proposal.update(obstacles)
             if scenario.cameras:  # the flow sees the obstacles only through the cameras' clouds
                 cameras = cameras or DepthCameras(sim.model, scenario.cameras)
                 if cameras.due(t):
-                    setup.collision_leaf.update([cameras.capture(sim.data, t)])
+                    collision_leaf.update([cameras.capture(sim.data, t)])
             q_m, v_m, t_m = injector.measure(sim.q, sim.v, sim.t)
             if command is not None and injector.drop():
                 statuses["dropped"] += 1
                 step_us = np.nan
             else:
-                start = time.perf_counter_ns()
+                start = clock()
                 command = controller.update(q_m, v_m, t_m, now=sim.t)
-                step_us = (time.perf_counter_ns() - start) * 1e-3
+                step_us = (clock() - start) * 1e-3
                 statuses[command.status] += 1
                 if error is None and controller.error is not None:
                     error = controller.error
-            clearance = setup.collision_leaf.last_min_distance if setup.collision_leaf is not None else np.inf
+            clearance = collision_leaf.last_min_distance if collision_leaf is not None else np.inf
             apply(sim, command)
-            qdd = command.qdd
             position, rotation = sim.ee_pose()
             goal = goals[min(tracker.active, len(goals) - 1)]
-            position_error = float(np.linalg.norm(position - goal.position))
+            offset = position - goal.position
+            position_error = math.sqrt(offset.dot(offset))  # np.linalg.norm's arithmetic
             orientation_error = goal.orientation_error(rotation) if goal.has_orientation else 0.0
             within = position_error <= tol_p and (not goal.has_orientation or orientation_error <= tol_o)
             active = tracker.active
             if tracker.update(sim.t, within) and not tracker.done:
                 setup.set_goal(tracker.active)
-            record.row(
-                t=sim.t,
-                q=sim.q,
-                v=sim.v,
-                qdd=qdd,
-                ee_position=position,
-                ee_rotation=rotation,
-                position_error=position_error,
-                orientation_error=orientation_error,
-                clearance=clearance,
-                contact=sim.collided() if obstacles else False,
-                active_target=active,
-                step_us=step_us,
-                obstacle_positions=[o.position for o in obstacles] if obstacles else np.zeros((0, 3)),
-            )
+            record.t[k] = sim.t
+            record.q[k], record.v[k], record.qdd[k] = qpos, qvel, command.qdd
+            record.ee_position[k], record.ee_rotation[k] = position, rotation
+            record.position_error[k], record.orientation_error[k] = position_error, orientation_error
+            record.clearance[k], record.active_target[k], record.step_us[k] = clearance, active, step_us
+            record.contact[k] = sim.collided() if obstacles else False
+            for i in setup.motions:
+                record.obstacle_positions[k, i] = obstacles[i].position
+            record.count = k + 1
             if k % DEFAULT_EVERY == 0 or tracker.done:
-                record.arrays["true_clearance"][record.count - 1] = truth(sim.q)
+                record.true_clearance[k] = truth(qpos)
             if live:
                 if sim.t >= next_dominant:
                     dominant, next_dominant = _dominant(flow, sim.q, sim.v), sim.t + DOMINANT_PERIOD_S

@@ -11,6 +11,12 @@ simulator has it, by ``coal.distance``, every ``every`` control ticks. Obstacles
 
 With a depth camera the world keeps its true obstacles, so this is the clearance the camera's cloud did or
 did not protect. A negative value is a penetration depth (as far as coal reports one).
+
+The minimum is exact, but coal does not run on every pair: every link and obstacle has a bounding capsule
+(:mod:`rmp.maps.capsule_bounds`; a plane bounds a capsule by its ends' heights above it), the pairs are
+taken in the order of their capsule bounds, and the search stops at the first pair whose bound is positive
+and above the smallest distance found so far by :data:`SKIP_MARGIN_M` (coal's tolerance). Every skipped
+pair is farther than that, so the result is the minimum over all pairs.
 """
 
 from __future__ import annotations
@@ -22,10 +28,15 @@ import numpy as np
 import pinocchio as pin
 
 from rmp.geometry import Box, Capsule, Mesh, Plane, PointCloud, Sphere
+from rmp.kinematics import Kinematics
+from rmp.maps.capsule_bounds import bounding_capsule
+from rmp.maps.culled_distance import capsule_bounds
 from robots.mujoco_model import obstacle_pose
 
 #: control ticks between two true-clearance checks (10 ms at 1 kHz)
 DEFAULT_EVERY = 10
+#: a pair is skipped only if its capsule bound exceeds the best distance so far by this much [m]
+SKIP_MARGIN_M = 1e-5
 
 
 def coal_obstacle(obstacle) -> tuple[coal.CollisionGeometry, coal.Transform3s]:
@@ -65,27 +76,96 @@ class TrueClearance:
     def __init__(self, robot, obstacles):
         self._model, self._geometry = robot.model, robot.collision_model
         self._data, self._gdata = pin.Data(self._model), pin.GeometryData(self._geometry)
-        self._links = [g.geometry for g in self._geometry.geometryObjects]
+        objects = self._geometry.geometryObjects
+        self._links = [g.geometry for g in objects]
         self._obstacles = [coal_obstacle(ob) for ob in obstacles]
         self._request, self._result = coal.DistanceRequest(), coal.DistanceResult()
+        self._kinematics = Kinematics(self._model)
+        self._zero = np.zeros(self._model.nv)
+        L, O = len(objects), len(self._obstacles)  # noqa: E741
+        self._planes = [o for o, (g, _) in enumerate(self._obstacles) if isinstance(g, coal.Halfspace)]
+        solid = [o for o in range(O) if o not in self._planes]
+        self._local = [  # (a, b, r) in the obstacle frame; planes are bounded on their own
+            (np.zeros(3), np.zeros(3), 0.0) if o in self._planes else bounding_capsule(g)
+            for o, (g, _) in enumerate(self._obstacles)
+        ]
+        self._joints = np.array([g.parentJoint for g in objects] + [0] * O, dtype=np.int64)
+        self._ends = np.zeros((L + O, 2, 3))
+        self._radii = np.zeros(L + O)
+        for i, g in enumerate(objects):
+            a, b, r = bounding_capsule(g.geometry)
+            self._ends[i, 0], self._ends[i, 1], self._radii[i] = g.placement.act(a), g.placement.act(b), r
+        for o in range(O):
+            self._place(o)
+        pairs = [(i, o) for o in solid for i in range(L)]
+        self._pair_link = np.array([i for i, _ in pairs], dtype=np.int64)
+        self._pair_obstacle = np.array([o for _, o in pairs], dtype=np.int64)
+        self._world = np.zeros((L + O, 2, 3))
+        self._bounds = np.zeros(len(pairs))
+        self._candidates = np.zeros(len(pairs), dtype=np.int64)
+
+    def _place(self, index: int) -> None:
+        """Put obstacle ``index``'s bounding capsule at its current placement (world frame)."""
+        a, b, r = self._local[index]
+        placement = self._obstacles[index][1]
+        rotation, translation = np.asarray(placement.getRotation()), np.asarray(placement.getTranslation())
+        row = len(self._links) + index
+        self._ends[row, 0], self._ends[row, 1] = rotation @ a + translation, rotation @ b + translation
+        self._radii[row] = r
 
     def move(self, index: int, obstacle) -> None:
         """Pose obstacle ``index`` like ``obstacle`` (a moved primitive; the shape stays)."""
         geometry, _ = self._obstacles[index]
         self._obstacles[index] = (geometry, coal_obstacle(obstacle)[1])
+        self._place(index)
+
+    def _pair_bounds(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Capsule lower bounds of every (link, obstacle) pair at ``q``: ``(bounds, links, obstacles)``."""
+        kinematics = self._kinematics
+        kinematics.compute(q, self._zero)
+        L = len(self._links)
+        capsule_bounds(
+            kinematics.joint_placements(),
+            self._joints,
+            self._ends,
+            self._radii,
+            self._pair_link,
+            self._pair_obstacle + L,
+            -np.inf,
+            self._world,
+            self._bounds,
+            self._candidates,
+        )
+        bounds, links, obstacles = [self._bounds], [self._pair_link], [self._pair_obstacle]
+        for o in self._planes:  # signed heights of the link capsules' ends above the plane
+            plane = self._obstacles[o][0]
+            normal, offset = np.asarray(plane.n, dtype=float), float(plane.d)
+            heights = self._world[:L] @ normal - offset  # (L, 2)
+            bounds.append(heights.min(axis=1) - self._radii[:L])
+            links.append(np.arange(L))
+            obstacles.append(np.full(L, o))
+        return np.concatenate(bounds), np.concatenate(links), np.concatenate(obstacles)
 
     def __call__(self, q) -> float:
         """The smallest link/obstacle distance [m] at configuration ``q`` (``inf`` without obstacles)."""
         if not self._obstacles:
             return math.inf
-        pin.updateGeometryPlacements(
-            self._model, self._data, self._geometry, self._gdata, np.asarray(q, float)
-        )
-        best = math.inf
-        for link, placement in zip(self._links, self._gdata.oMg, strict=True):
-            link_placement = coal.Transform3s(placement.rotation, placement.translation)
-            for geometry, where in self._obstacles:
-                self._result.clear()
-                distance = coal.distance(link, link_placement, geometry, where, self._request, self._result)
-                best = min(best, float(distance))
+        q = np.asarray(q, float)
+        pin.updateGeometryPlacements(self._model, self._data, self._geometry, self._gdata, q)
+        bounds, links, obstacles = self._pair_bounds(q)
+        placements = self._gdata.oMg
+        best, placed = math.inf, {}
+        for k in np.argsort(bounds, kind="stable").tolist():
+            if bounds[k] > 0.0 and bounds[k] >= best + SKIP_MARGIN_M:
+                break  # this pair and every later one are farther than the best so far
+            link = int(links[k])
+            if link not in placed:
+                placement = placements[link]
+                placed[link] = coal.Transform3s(placement.rotation, placement.translation)
+            geometry, where = self._obstacles[int(obstacles[k])]
+            self._result.clear()
+            distance = coal.distance(
+                self._links[link], placed[link], geometry, where, self._request, self._result
+            )
+            best = min(best, float(distance))
         return best
