@@ -130,6 +130,8 @@ class Controller:
         robot = self.robot
         self._q_min, self._q_max = np.asarray(robot.q_min, float), np.asarray(robot.q_max, float)
         self._v_max, self._a_max = np.asarray(robot.v_max, float), np.asarray(robot.a_max, float)
+        self._v_low = -self._v_max
+        self._shapes = ((robot.nq,), (robot.nv,))
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -163,6 +165,7 @@ class Controller:
         self._past_q = np.zeros((rows, robot.nq))
         self._past_v = np.zeros((rows, robot.nv))
         self._count = 0
+        self._ordered = True
         self._braking = False
         self.last: Command | None = None
         self.error: str | None = None
@@ -221,8 +224,7 @@ class Controller:
             t = float(t)
         except (TypeError, ValueError):
             return None, None, None
-        robot = self.robot
-        if q.shape != (robot.nq,) or v.shape != (robot.nv,) or not math.isfinite(t):
+        if (q.shape, v.shape) != self._shapes or not math.isfinite(t):
             return None, None, None
         if not (math.isfinite(float(q @ q)) and math.isfinite(float(v @ v))):
             return None, None, None
@@ -260,21 +262,40 @@ class Controller:
     def _remember(self, now: float) -> None:
         """Store the reference at ``now`` in the ring of the last ``max_age_s``."""
         row = self._count % len(self._past_t)
+        if self._count == 0:
+            self._ordered = True
+        elif now < self._past_t[(self._count - 1) % len(self._past_t)]:
+            self._ordered = False  # a clock that went back: _past searches every row
         self._past_t[row] = now
         self._past_q[row] = self._q
         self._past_v[row] = self._v
         self._count += 1
 
     def _past(self, t: float) -> int | None:
-        """Row of the stored reference at the latest tick not after ``t``, or ``None``."""
-        stored = min(self._count, len(self._past_t))
-        if not stored:
-            return None
-        times = self._past_t[:stored]
-        eligible = np.flatnonzero(times <= t + 1e-9 * self.dt)
-        if not eligible.size:
-            return None
-        return int(eligible[np.argmax(times[eligible])])
+        """Row of the stored reference at the latest tick not after ``t``, or ``None``.
+
+        Of rows stored at the same time, the one with the lowest index. While the rows are in time order
+        (the clock never went back) the walk goes back from the newest row.
+        """
+        size = len(self._past_t)
+        stored = min(self._count, size)
+        times, limit = self._past_t, t + 1e-9 * self.dt
+        if not self._ordered:
+            eligible = np.flatnonzero(times[:stored] <= limit)
+            return int(eligible[np.argmax(times[eligible])]) if eligible.size else None
+        newest = (self._count - 1) % size
+        for back in range(stored):
+            row = (newest - back) % size
+            when = times[row]
+            if when <= limit:
+                best = row
+                for older in range(back + 1, stored):  # the same time stored more than once
+                    other = (newest - older) % size
+                    if times[other] != when:
+                        break
+                    best = min(best, other)
+                return best
+        return None
 
     def _blend(self, q_m: np.ndarray, v_m: np.ndarray, t: float, h: float) -> None:
         row = self._past(t)
@@ -287,9 +308,12 @@ class Controller:
             dq, dv = beta * (q_m - q_then), beta * (v_m - v_then)
             self._q += dq
             self._v += dv
-            stored = min(self._count, len(self._past_t))
-            self._past_q[:stored] += dq
-            self._past_v[:stored] += dv
+            if self._count >= len(self._past_t):
+                self._past_q += dq
+                self._past_v += dv
+            else:
+                self._past_q[: self._count] += dq
+                self._past_v[: self._count] += dv
 
     def _command(self, a: np.ndarray, now: float, status: Status) -> Command:
         """Store ``a`` as the reference's acceleration and hand out the next tick's (clipped) targets."""
@@ -297,12 +321,14 @@ class Controller:
         dt = self.dt
         v_next = self._v + dt * self._a
         q_next = self._q + dt * v_next
-        command = Command(
-            q=np.clip(q_next, self._q_min, self._q_max),
-            v=np.clip(v_next, -self._v_max, self._v_max),
-            qdd=self._a.copy(),
-            status=status,
-            t=now + dt,
+        command = (
+            Command(  # np.minimum(np.maximum(.)) is np.clip, element for element, at a quarter of the cost
+                q=np.minimum(np.maximum(q_next, self._q_min), self._q_max),
+                v=np.minimum(np.maximum(v_next, self._v_low), self._v_max),
+                qdd=self._a.copy(),
+                status=status,
+                t=now + dt,
+            )
         )
         self.last = command
         return command
