@@ -13,7 +13,8 @@
 - ``joint_limit_violations``: control steps with at least one joint outside its position limits;
 - ``max_velocity_ratio``: ``max_t max_i |v_i| / v_max_i``;
 - ``control_step_us_median``, ``control_step_us_p99``: wall time of ``flow.step`` [us];
-- ``real_time_factor``: simulated time / wall time of the loop (> 1 is faster than real time).
+- ``real_time_factor``: simulated time / wall time of the loop (> 1 is faster than real time); the set-up
+  (flow, simulator, the cameras' OpenGL context) is not in the loop, everything each step does is.
 """
 
 from __future__ import annotations

@@ -237,8 +237,11 @@ def run_scenario(
     command, statuses = None, dict.fromkeys(("ok", "stale", "invalid", "braking", "dropped"), 0)
     collision_leaf, qpos, qvel = setup.collision_leaf, sim.data.qpos, sim.data.qvel
     clock = time.perf_counter_ns
-    wall_start = time.perf_counter()
+    wall_start = None
     try:
+        if scenario.cameras:  # set-up (an offscreen OpenGL context), not loop time
+            cameras = DepthCameras(sim.model, scenario.cameras)
+        wall_start = time.perf_counter()
         for k in range(steps):
             t = k * dt
             if setup.motions:
@@ -252,8 +255,7 @@ def run_scenario(
                 for proposal in (setup.detour_leaf, setup.body_detour_leaf):
                     if proposal is not None and not scenario.cameras:
                         proposal.update(obstacles)
-            if scenario.cameras:  # the flow sees the obstacles only through the cameras' clouds
-                cameras = cameras or DepthCameras(sim.model, scenario.cameras)
+            if cameras is not None:  # the flow sees the obstacles only through the cameras' clouds
                 if cameras.due(t):
                     collision_leaf.update([cameras.capture(sim.data, t)])
             q_m, v_m, t_m = injector.measure(sim.q, sim.v, sim.t)
@@ -308,7 +310,7 @@ def run_scenario(
     except RmpError as failure:
         error = f"{type(failure).__name__}: {failure}"
     finally:
-        wall_s = time.perf_counter() - wall_start
+        wall_s = 0.0 if wall_start is None else time.perf_counter() - wall_start
         if cameras is not None:
             cameras.close()
         for observer in observers:

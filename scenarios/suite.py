@@ -257,12 +257,15 @@ def aggregate(rows: Sequence[dict]) -> dict:
     """Suite numbers: success and collision rates, median time to target, minimum clearance, median step.
 
     Also the safety numbers: ``collisions`` (contact episodes, all runs), ``joint_limit_violations`` (control
-    steps outside the limits, all runs) and ``max_velocity_ratio`` (``max |v_i| / v_max_i`` over all runs).
+    steps outside the limits, all runs) and ``max_velocity_ratio`` (``max |v_i| / v_max_i`` over all runs);
+    and the speed of the runs: ``median_real_time_factor`` and ``min_real_time_factor`` (simulated time over
+    the wall time of each run's loop; ``None`` when no row has one).
     """
     n = len(rows)
     times = [r["time_to_target_s"] for r in rows if r["success"] and r["time_to_target_s"] is not None]
     clearances = [r["min_clearance_m"] for r in rows if r["min_clearance_m"] is not None]
     steps = [r["control_step_us_median"] for r in rows if r["control_step_us_median"] is not None]
+    speeds = [r["real_time_factor"] for r in rows if r.get("real_time_factor") is not None]
     return {
         "runs": n,
         "success_rate": sum(bool(r["success"]) for r in rows) / n if n else None,
@@ -275,6 +278,8 @@ def aggregate(rows: Sequence[dict]) -> dict:
         "max_velocity_ratio": max(
             (r["max_velocity_ratio"] for r in rows if "max_velocity_ratio" in r), default=None
         ),
+        "median_real_time_factor": float(np.median(speeds)) if speeds else None,
+        "min_real_time_factor": float(np.min(speeds)) if speeds else None,
     }
 
 

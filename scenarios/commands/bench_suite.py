@@ -239,6 +239,10 @@ def run(args: argparse.Namespace) -> int:
     print(f"  median time to target   {fmt(numbers['median_time_to_target_s'], ' s')}")
     print(f"  min clearance           {fmt(numbers['min_clearance_m'], ' mm', 1000, 1)}")
     print(f"  median control step     {fmt(numbers['median_control_step_us'], ' us', 1, 0)}")
+    print(
+        f"  real-time factor        {fmt(numbers['median_real_time_factor'], 'x', 1, 1)} median, "
+        f"{fmt(numbers['min_real_time_factor'], 'x', 1, 1)} slowest run"
+    )
     return EXIT_OK
 
 

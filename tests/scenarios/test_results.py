@@ -44,6 +44,7 @@ def test_rows_equal_the_printed_summary_and_a_rerun_skips(tmp_path, capsys):
     assert printed["median_time_to_target_s"] == pytest.approx(reached.median())
     assert printed["min_clearance_m"] == pytest.approx(frame["min_clearance_m"].min())
     assert printed["median_control_step_us"] == pytest.approx(frame["control_step_us_median"].median())
+    assert printed["median_real_time_factor"] == pytest.approx(frame["real_time_factor"].median())
     ((count, successes),) = duckdb.sql(f"select count(*), sum(success::int) from '{out}'").fetchall()
     assert (count, successes) == (5, int(frame["success"].sum()))
     polars = pytest.importorskip("polars").read_parquet(out)

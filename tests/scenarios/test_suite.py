@@ -43,6 +43,7 @@ def test_aggregate():
             "min_clearance_m": 0.02,
             "collisions": 0,
             "control_step_us_median": 100.0,
+            "real_time_factor": 20.0,
         },
         {
             "success": False,
@@ -50,12 +51,20 @@ def test_aggregate():
             "min_clearance_m": -0.01,
             "collisions": 2,
             "control_step_us_median": 300.0,
+            "real_time_factor": 10.0,
         },
     ]
     numbers = aggregate(rows)
     assert numbers["success_rate"] == 0.5 and numbers["collision_rate"] == 0.5
     assert numbers["median_time_to_target_s"] == 1.0 and numbers["min_clearance_m"] == -0.01
     assert numbers["median_control_step_us"] == 200.0
+    assert numbers["median_real_time_factor"] == 15.0 and numbers["min_real_time_factor"] == 10.0
+    rows[1]["real_time_factor"] = None  # a run that did not time its loop is left out
+    assert aggregate(rows)["min_real_time_factor"] == 20.0
+    assert (
+        aggregate([{k: v for k, v in rows[1].items() if k != "real_time_factor"}])["min_real_time_factor"]
+        is None
+    )
 
 
 def test_bench_suite_bad_input(capsys):
@@ -70,3 +79,11 @@ def test_bench_suite_runs_in_parallel(capsys):
     numbers = json.loads(capsys.readouterr().out)
     assert numbers["runs"] == 2
     assert 0.0 <= numbers["success_rate"] <= 1.0
+    assert 0.0 < numbers["min_real_time_factor"] <= numbers["median_real_time_factor"]
+
+
+@pytest.mark.slow
+def test_bench_suite_table_prints_the_real_time_factor(capsys):
+    assert main(["bench", "suite", "reach-avoid", "--n", "1", "--workers", "1"]) == 0
+    lines = [line for line in capsys.readouterr().out.splitlines() if "real-time factor" in line]
+    assert len(lines) == 1 and "x median" in lines[0] and "x slowest run" in lines[0], lines
