@@ -29,6 +29,9 @@ import numpy as np
 MARGIN_M = 1e-9
 """Extra radius [m] of every bounding capsule (round-off of the fit)."""
 
+#: fitted capsules by geometry object (kept alive with it, so its id is never reused while cached)
+_FITTED: dict[int, tuple] = {}
+
 
 def _corners(low: np.ndarray, high: np.ndarray) -> np.ndarray:
     pick = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
@@ -82,7 +85,20 @@ def segment_point_distances(a: np.ndarray, b: np.ndarray, points: np.ndarray) ->
 
 
 def bounding_capsule(geometry) -> tuple[np.ndarray, np.ndarray, float]:
-    """A capsule ``(a (3,), b (3,), r)`` in the geometry's frame that holds the whole geometry [m]."""
+    """A capsule ``(a (3,), b (3,), r)`` in the geometry's frame that holds the whole geometry [m].
+
+    Fitted once per geometry object (a robot's links are fitted on its first flow); copies are returned.
+    """
+    hit = _FITTED.get(id(geometry))
+    if hit is None or hit[0] is not geometry:
+        hit = (geometry, _fit(geometry))
+        _FITTED[id(geometry)] = hit
+    a, b, r = hit[1]
+    return a.copy(), b.copy(), r
+
+
+def _fit(geometry) -> tuple[np.ndarray, np.ndarray, float]:
+    """:func:`bounding_capsule`, computed."""
     swept = float(geometry.getSweptSphereRadius()) if hasattr(geometry, "getSweptSphereRadius") else 0.0
     exact = _closed_form(geometry)
     if exact is not None:
