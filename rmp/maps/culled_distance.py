@@ -112,6 +112,8 @@ class CulledPairDistance:
 
     def compute(self, kinematics: Kinematics) -> TaskState:
         """Return the ``(A, 1)`` task state of the pairs closer than the cutoff."""
+        if not len(self._first):
+            return self._empty
         self._q[:] = kinematics.q
         count, self.min_bound = capsule_bounds(
             kinematics.joint_placements(),

@@ -218,6 +218,14 @@ def test_leaf_uses_the_culled_map_and_takes_the_reference_map(panda):
     assert active > 0
 
 
+def test_no_pairs_no_tasks(panda):
+    kin = Kinematics(panda.model)
+    empty = CulledPairDistance(panda.collision_model, [])
+    empty.bind(kin)
+    kin.compute(panda.home, np.zeros(panda.nv))
+    assert empty.compute(kin).count == 0 and empty.min_distance == np.inf
+
+
 def test_unknown_geometry_is_a_typed_error(panda):
     with pytest.raises(rmp.errors.InvalidGain, match="valid geometries"):
         CulledPairDistance(panda.collision_model, [("panda_link0_0", "nope")])
