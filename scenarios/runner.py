@@ -23,7 +23,10 @@ ends then or at ``duration_s``; ``time_to_target_s`` is still the first arrival 
 ran, with ``interrupted=True``.
 
 Before the loop, one step of a throwaway copy of the flow compiles the core's kernels if this is their first
-use (see :mod:`rmp.kernels`), so that compilation never counts in the step times or the real-time factor.
+use (see :mod:`rmp.kernels`), so that compilation never counts in the step times or the real-time factor;
+the cameras' offscreen OpenGL context is made before the loop too. The per-step bookkeeping is kept to
+writes into preallocated rows (static obstacles' positions are filled in once at the end) and the true
+clearance costs a few coal calls (the search is ordered by capsule bounds; the minimum is exact).
 """
 
 from __future__ import annotations
