@@ -23,13 +23,15 @@ Every fit is verified on the points it was made from and grown by the shape's sw
 
 from __future__ import annotations
 
+import weakref
+
 import coal
 import numpy as np
 
 MARGIN_M = 1e-9
 """Extra radius [m] of every bounding capsule (round-off of the fit)."""
 
-#: fitted capsules by geometry object (kept alive with it, so its id is never reused while cached)
+#: fitted capsules by the id of their geometry object, with a weak reference to it (the entry goes with it)
 _FITTED: dict[int, tuple] = {}
 
 
@@ -89,10 +91,15 @@ def bounding_capsule(geometry) -> tuple[np.ndarray, np.ndarray, float]:
 
     Fitted once per geometry object (a robot's links are fitted on its first flow); copies are returned.
     """
-    hit = _FITTED.get(id(geometry))
-    if hit is None or hit[0] is not geometry:
-        hit = (geometry, _fit(geometry))
-        _FITTED[id(geometry)] = hit
+    key = id(geometry)
+    hit = _FITTED.get(key)
+    if hit is None or hit[0]() is not geometry:
+        try:
+            ref = weakref.ref(geometry, lambda _, key=key: _FITTED.pop(key, None))
+        except TypeError:  # not weakly referable: fitted every time
+            return _fit(geometry)
+        hit = (ref, _fit(geometry))
+        _FITTED[key] = hit
     a, b, r = hit[1]
     return a.copy(), b.copy(), r
 
