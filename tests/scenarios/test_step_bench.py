@@ -6,6 +6,13 @@ import json
 
 from scenarios.cli import main
 from scenarios.step_bench import BATCH_SIZES, OBSTACLE_COUNTS, SAMPLE_COUNTS, STOCHASTIC_COUNTS, SUITE_METHODS
+from scenarios.step_bench import (
+    OBSTACLE_COUNTS,
+    SAMPLE_COUNTS,
+    SELF_COLLISION_CASES,
+    STOCHASTIC_COUNTS,
+    SUITE_METHODS,
+)
 
 
 def test_bench_step_json_lists_every_case(capsys):
@@ -33,6 +40,7 @@ def test_bench_step_json_lists_every_case(capsys):
     assert {(r, b) for r in ("deterministic", "constrained") for b in BATCH_SIZES} == batch
     suite = {(row["case"], row["samples"]) for row in rows if row["case"].startswith("suite_")}
     assert {(f"suite_{m}", 32) for m in SUITE_METHODS} == suite
+    assert {(case, "deterministic", 0) for case in SELF_COLLISION_CASES} <= cases
 
 
 def test_bench_step_rejects_too_few_calls(capsys):
