@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 
 from scenarios.cli import main
-from scenarios.step_bench import BATCH_SIZES, OBSTACLE_COUNTS, SAMPLE_COUNTS, STOCHASTIC_COUNTS, SUITE_METHODS
 from scenarios.step_bench import (
     OBSTACLE_COUNTS,
     SAMPLE_COUNTS,
