@@ -6,6 +6,7 @@ import json
 
 from scenarios.cli import main
 from scenarios.step_bench import (
+    BATCH_SIZES,
     OBSTACLE_COUNTS,
     SAMPLE_COUNTS,
     SELF_COLLISION_CASES,
