@@ -89,6 +89,7 @@ nav:
       - Sweeps on Ray: tutorials/ray.md
       - Gain tuning and configuration: tutorials/tuning.md
       - The robot loop: tutorials/robot-loop.md
+  - Gallery: gallery/index.md
   - Reference:
       - Command line: reference/cli.md
       - API:

@@ -2,7 +2,7 @@
 
 >>> from viz.live import LiveViewer          # rmp run SCENARIO --viz [--speed X]
 >>> from viz.record import HtmlRecorder      # rmp run SCENARIO --record FILE.html
->>> from viz.snapshot import render_png      # rmp run SCENARIO --snapshot FILE.png [--at T] [--ghosts N]
+>>> from viz.snapshot import render_png      # rmp run SCENARIO --snapshot FILE.png --at T --ghosts N
 >>> from viz.framing import frame_robot      # the camera both use: everything in view, the arm in sight
 
 Only :mod:`viz.errors` is imported here, so ``from viz import VizUnavailable`` works without meshcat (the
