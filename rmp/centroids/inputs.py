@@ -6,7 +6,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from rmp.centroids.lapack import cholesky, positive_definite
 from rmp.errors import InvalidGain, NonFiniteError, ShapeError
+from rmp.kernels.checks import finite
 from rmp.kernels.jit import njit
 
 #: Relative tolerance on ``|M - M^T|`` (metrics are symmetrized after the check) and on negative eigenvalues.
@@ -53,11 +55,13 @@ def _metric_factors(M: np.ndarray) -> np.ndarray:
 
     One batched Cholesky when every metric is definite; otherwise one batched eigendecomposition,
     ``R = diag(sqrt(max(lambda, 0))) V^T``, after checking that no eigenvalue is significantly negative.
+    Definiteness is tested first (:func:`~rmp.centroids.lapack.positive_definite`), so a semi-definite
+    metric (common: a leaf that is off) costs no exception.
     """
-    try:
-        return np.linalg.cholesky(M).transpose(0, 2, 1)
-    except np.linalg.LinAlgError:
-        pass
+    if positive_definite(M):
+        L = cholesky(M)
+        if finite(L):
+            return L.transpose(0, 2, 1)
     lam, V = np.linalg.eigh(M)
     scale = np.maximum(np.abs(lam).max(axis=1), 1.0)
     bad = lam[:, 0] < -METRIC_RTOL * scale

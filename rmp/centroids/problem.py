@@ -62,6 +62,21 @@ def _subtract_rows(E: np.ndarray, Y: np.ndarray, s: np.ndarray, start: int) -> N
 
 
 @njit
+def _one_norm(A: np.ndarray) -> float:
+    """``max_j sum_k |A_kj|`` (the 1-norm LAPACK's condition estimate needs), summed as numpy does."""
+    K, n = A.shape
+    s = np.zeros(n)
+    for k in range(K):
+        for j in range(n):
+            s[j] += abs(A[k, j])
+    best = s[0]
+    for j in range(1, n):
+        if s[j] > best or s[j] != s[j]:
+            best = s[j]
+    return best
+
+
+@njit
 def same_rows(a: np.ndarray, b: np.ndarray) -> bool:
     """Whether two index arrays are equal."""
     for k in range(a.shape[0]):
@@ -71,21 +86,35 @@ def same_rows(a: np.ndarray, b: np.ndarray) -> bool:
 
 
 class _Stochastic:
-    """Per stochastic leaf: everything the descent needs, computed once per call."""
+    """Per stochastic leaf: everything the descent needs, computed once per call.
 
-    __slots__ = ("index", "Ki", "ot", "P_neg", "YG", "YR", "cols", "duals", "warm")
+    ``P_neg = -(R_i J_i)^T (R_i Y_i^T)`` (``n x K_i``, the plan costs' only varying part) and the duals of the
+    warm-started assignment are made on the first plan: the exact two-leaf solution needs neither.
+    """
 
-    def __init__(self, index, Ki, ot, P_neg, YR, cols):
+    __slots__ = ("index", "Ki", "ot", "RJ", "YRu", "_P_neg", "YG", "YR", "cols", "duals", "warm")
+
+    def __init__(self, index, Ki, ot, RJ, YRu, YR, cols):
         self.index, self.Ki, self.ot = index, Ki, ot
-        self.P_neg, self.YR, self.cols = P_neg, YR, cols
+        self.RJ, self.YRu, self.YR, self.cols = RJ, YRu, YR, cols
+        self._P_neg = None
         self.YG = None
-        self.duals = np.empty(Ki) if ot.path == "assignment" else None
+        self.duals = None
         self.warm = False
+
+    @property
+    def P_neg(self) -> np.ndarray:
+        """``-(R_i J_i)^T (R_i Y_i^T)`` (``n x K_i``), unweighted: a leaf with ``w_i = 0`` still gets a plan."""
+        if self._P_neg is None:
+            self._P_neg = -(self.RJ.T @ self.YRu.T)
+        return self._P_neg
 
     def plan(self, X: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None]:
         """Optimal plan for the support ``X`` (as :meth:`_Transport.solve`), warm-started across calls."""
-        if self.duals is None:
+        if self.ot.path != "assignment":
             return self.ot.solve(X @ self.P_neg)
+        if self.duals is None:
+            self.duals = np.empty(self.Ki)
         s, self.warm = assign(X @ self.P_neg, self.duals, self.warm)
         return s, None
 
@@ -119,11 +148,9 @@ class Problem:
                 if y.shape[0] == 1:
                     continue
                 YRu = y @ leaves.factors[i].T  # (K_i, mm)
-                # (n, K_i), unweighted: a leaf with w_i = 0 still gets a meaningful plan
-                P_neg = -(RJ[i].T @ YRu.T)
                 ot = transport(K, y.shape[0])
                 self.stochastic.append(
-                    _Stochastic(i, y.shape[0], ot, P_neg, sw[i] * YRu, slice(i * mm, (i + 1) * mm))
+                    _Stochastic(i, y.shape[0], ot, RJ[i], YRu, sw[i] * YRu, slice(i * mm, (i + 1) * mm))
                 )
             if ridge > 0.0:
                 JR = np.hstack([JR, math.sqrt(ridge) * np.eye(n)])
@@ -135,7 +162,7 @@ class Problem:
             raise NonFiniteError("the whitened leaf terms overflow (inputs too large)")
         A = JR @ JR.T
         L, info = _dpotrf(A, lower=1)
-        rcond = _dpocon(L, np.abs(A).sum(axis=0).max(), uplo="L")[0] if info == 0 else 0.0
+        rcond = _dpocon(L, _one_norm(A), uplo="L")[0] if info == 0 else 0.0
         if not rcond > SINGULAR_RTOL:
             if not self._finite(JR, off):
                 check_finite(leaves)

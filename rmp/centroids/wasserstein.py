@@ -61,6 +61,7 @@ from rmp.centroids.pairwise import pairable, pairwise_support
 from rmp.centroids.problem import Problem, same_rows
 from rmp.centroids.transport import transport
 from rmp.errors import InvalidGain, NonFiniteError, ShapeError
+from rmp.kernels.checks import finite
 
 #: ``method`` values of :func:`wasserstein_barycenter`: exact where it can be, or the plain descent.
 METHODS = ("auto", "descent")
@@ -282,7 +283,7 @@ def _run(problem: Problem, init, generator, restarts: int, max_iter: int, callba
 
 
 def _check_result(X: np.ndarray, F: float) -> None:
-    if not (math.isfinite(F) and np.isfinite(X).all()):
+    if not (math.isfinite(F) and finite(X)):
         raise NonFiniteError("the barycenter overflowed (inputs too large)")
 
 

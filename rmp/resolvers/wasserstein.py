@@ -8,8 +8,10 @@ import math
 import numpy as np
 
 from rmp.algebra import regularized_solve
+from rmp.centroids.lapack import cholesky, positive_definite, solve
 from rmp.centroids.wasserstein import BarycenterInfo, barycenter_trusted
 from rmp.errors import InvalidGain, NonFiniteError, SingularError
+from rmp.kernels.checks import finite
 from rmp.resolvers.base import Problem
 
 OUTPUTS = ("mode", "sample", "mean")
@@ -24,6 +26,11 @@ def _identity(n: int) -> np.ndarray:
     eye = np.eye(n)
     eye.flags.writeable = False
     return eye
+
+
+def _mean(X: np.ndarray) -> np.ndarray:
+    """``X.mean(axis=0)``, the same sum and division, without ``numpy.mean``'s Python wrapper."""
+    return np.add.reduce(X, axis=0) / X.shape[0]
 
 
 class Wasserstein:
@@ -133,11 +140,11 @@ class Wasserstein:
             offsets.append(c)
         A_D = 0.5 * (A_D + A_D.T)
         A_D.reshape(n * n)[:: n + 1] += self.ridge  # the diagonal (A_D is a fresh contiguous array)
-        try:
-            L = np.linalg.cholesky(A_D)
-        except np.linalg.LinAlgError as error:
-            raise SingularError("the deterministic leaves' metric is singular; add a Damping leaf") from error
-        y_D = np.linalg.solve(L.T, np.linalg.solve(L, f_D))
+        # numpy's LAPACK calls without the wrapper's checks (rmp.centroids.lapack)
+        L = cholesky(A_D) if positive_definite(A_D.reshape(1, n, n)) else None
+        if L is None or not finite(L):
+            raise SingularError("the deterministic leaves' metric is singular; add a Damping leaf")
+        y_D = solve(L.T, solve(L, f_D))
         samples.append(y_D[None])
         maps.append(_identity(n))
         metrics.append(A_D)
@@ -174,7 +181,7 @@ class Wasserstein:
 
     def _reduce(self, support, info, stochastic, labels, A) -> np.ndarray:
         if self.output == "mean":
-            return support.mean(axis=0)
+            return _mean(support)
         if self.output == "sample":
             if self.previous is None:
                 k = int(self.rng.integers(len(support)))
@@ -192,12 +199,12 @@ class Wasserstein:
             leaves.append(leaf_index)
         if keys is None:
             self.mode = None
-            return support.mean(axis=0)
+            return _mean(support)
         present = np.unique(keys)
         signature = tuple(leaves)
         if self.mode is None or self.mode[0] != signature or self.mode[1] not in present:
             self.mode = (signature, int(present[self.rng.integers(len(present))]))
-        return support[keys == self.mode[1]].mean(axis=0)
+        return _mean(support[keys == self.mode[1]])
 
     def __repr__(self) -> str:
         return f"Wasserstein(n_samples={self.n_samples}, output={self.output!r}, seed={self.seed})"
