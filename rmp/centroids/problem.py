@@ -104,7 +104,7 @@ class _Stochastic:
 
     @property
     def P_neg(self) -> np.ndarray:
-        """``-(R_i J_i)^T (R_i Y_i^T)`` (``n x K_i``), unweighted: a leaf with ``w_i = 0`` still gets a plan."""
+        """``-(R_i J_i)^T (R_i Y_i^T)`` unweighted (a leaf with ``w_i = 0`` still gets plans)."""
         if self._P_neg is None:
             self._P_neg = -(self.RJ.T @ self.YRu.T)
         return self._P_neg
