@@ -20,9 +20,9 @@ import numpy as np
 
 import robots
 from scenarios.errors import ScenarioError
+from scenarios.models import Scenario, TargetSpec
 from scenarios.obstacles import ObstacleMotion, build_obstacle, rpy_matrix
 from scenarios.robot_source import load_robot
-from scenarios.schema import Scenario, TargetSpec
 
 #: resolvers that make use of stochastic leaves: with them the flow gets the detour leaf
 STOCHASTIC_RESOLVERS = ("wasserstein", "sampled")

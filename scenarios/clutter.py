@@ -22,9 +22,9 @@ from __future__ import annotations
 import numpy as np
 
 from rmp.geometry import Box, Capsule, Sphere
+from scenarios.generators import generator, start_clearance
 from scenarios.obstacles import point_distance
 from scenarios.schema import Scenario
-from scenarios.suite import generator, start_clearance
 from scenarios.traps import arm_frame
 
 KINDS = ("tabletop", "shelf", "bin")

@@ -29,7 +29,8 @@ def _primitive(spec: dict, center: np.ndarray):
 
 def add_motion(obstacles: list[dict], target, robot: str, max_speed_mps: float, key) -> list[dict]:
     """Return copies of the sphere/box ``obstacles`` specs with a sweeping ``motion`` (module docstring)."""
-    from scenarios.suite import _robot_geometry, start_clearance
+    from scenarios.generators import robot_geometry as _robot_geometry
+    from scenarios.generators import start_clearance
 
     rng = np.random.default_rng([*key, 0x4D0])
     start = _robot_geometry(robot)[0]

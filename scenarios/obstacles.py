@@ -18,7 +18,7 @@ import pinocchio as pin
 
 from rmp.geometry import Box, Capsule, Mesh, Plane, PointCloud, Primitive, Sphere
 from rmp.geometry.obstacle_set import ObstacleSet
-from scenarios.schema import BoxSpec, CapsuleSpec, Motion, PlaneSpec, SphereSpec
+from scenarios.models import BoxSpec, CapsuleSpec, Motion, PlaneSpec, SphereSpec
 from scenarios.schema_world import MeshSpec, PointsSpec
 
 

@@ -20,16 +20,17 @@ sweeps back and forth across the path at up to that speed.
 from __future__ import annotations
 
 import functools
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import pinocchio as pin
 
+from scenarios.generators import GENERATORS, generator, start_clearance
+from scenarios.generators import robot_geometry as _robot_geometry
 from scenarios.obstacles import point_distance
 from scenarios.robot_source import load_robot
 from scenarios.schema import RobotFile, Scenario
 
-GENERATORS: dict[str, Callable[..., list[Scenario]]] = {}
 REFERENCE_REACH_M = 0.75
 """Horizontal reach [m] for which the ``reach-avoid`` lengths are laid out (scale 1 at or above it)."""
 REACH_SAMPLES = 2000
@@ -69,16 +70,6 @@ def workspace_scale(robot: str | RobotFile) -> float:
     return min(1.0, horizontal_reach(robot) / REFERENCE_REACH_M)
 
 
-def generator(name: str):
-    """Register a suite generator under ``name`` (decorator)."""
-
-    def register(function):
-        GENERATORS[name] = function
-        return function
-
-    return register
-
-
 class UnknownSuiteError(KeyError):
     """A suite name that is not registered; the message lists the valid ones."""
 
@@ -101,21 +92,6 @@ def generate(name: str, n: int, seed: int = 0, robot: str | RobotFile = "panda",
     if name not in GENERATORS:
         raise UnknownSuiteError(name)
     return GENERATORS[name](n, seed, robot, **options)
-
-
-@functools.cache
-def _robot_geometry(name: str | RobotFile):
-    """Tool position and sample points along the links at the home configuration, and the FK data."""
-    robot = load_robot(name)
-    model, data = robot.model, robot.model.createData()
-    pin.framesForwardKinematics(model, data, robot.home)
-    ee = model.getFrameId(robot.ee_frame)
-    origins = [data.oMi[j].translation.copy() for j in range(1, model.njoints)]
-    origins.append(data.oMf[ee].translation.copy())
-    samples = [
-        a + s * (b - a) for a, b in zip(origins[:-1], origins[1:], strict=True) for s in np.linspace(0, 1, 6)
-    ]
-    return data.oMf[ee].translation.copy(), np.array(samples), ee
 
 
 def _tool_position(robot, q: np.ndarray, frame_id: int) -> np.ndarray:
@@ -171,16 +147,6 @@ def _obstacle(
     if start_clearance(robot, [primitive]) < 0.03 * scale:  # the control spheres, which reach past the links
         return None
     return spec
-
-
-def start_clearance(robot: str | RobotFile, obstacles) -> float:
-    """Smallest clearance [m] of ``robot``'s control spheres at its home configuration to ``obstacles``."""
-    import rmp
-
-    model = load_robot(robot)
-    leaf = rmp.leaves.CollisionAvoidance(list(obstacles))
-    rmp.Flow(model, leaves=[leaf, rmp.leaves.Damping()]).step(model.home, np.zeros(model.nv))
-    return leaf.last_min_distance
 
 
 @generator("reach-avoid")

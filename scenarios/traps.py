@@ -26,10 +26,11 @@ import functools
 import numpy as np
 
 from rmp.geometry import Box
+from scenarios.generators import generator, start_clearance
+from scenarios.generators import robot_geometry as _robot_geometry
 from scenarios.obstacles import rpy_matrix
 from scenarios.reach import reach_estimate
 from scenarios.schema import Scenario
-from scenarios.suite import _robot_geometry, generator, start_clearance
 
 #: method name -> (resolver, resolver parameters, proposal leaf tables: name -> overrides, or None for none)
 METHODS: dict[str, tuple[str, dict, dict | None]] = {

@@ -19,10 +19,10 @@ import numpy as np
 
 import robots
 from scenarios.errors import ScenarioError
+from scenarios.models import Scenario
 from scenarios.obstacles import build_obstacle, point_distance
 from scenarios.reach import reach_estimate
 from scenarios.robot_source import label, load_robot
-from scenarios.schema import Scenario
 
 
 def resolver_names() -> list[str]:
