@@ -18,7 +18,8 @@ links, inertias, joint axes and limits, and then edits the :class:`mujoco.MjSpec
   ``ctrl[i]`` is the joint torque [N m] (force [N] for a prismatic joint).
 - A floor plane at ``z = 0`` (optional), lights, and the obstacle primitives as geoms named
   ``obstacle_{i}``, each in its own body; the indices listed in ``moving`` are mocap bodies, whose pose can
-  be set at every step through ``data.mocap_pos`` / ``data.mocap_quat``.
+  be set at every step through ``data.mocap_pos`` / ``data.mocap_quat`` (:mod:`robots.mujoco_world`, whose
+names are re-exported here, also says how contacts are detected without entering the dynamics).
 
 Physics options (the model is meant to *realize commanded accelerations*, see :mod:`scenarios.sim`):
 Euler integration without implicit damping (``mjDSBL_EULERDAMP``), so a step is
@@ -27,15 +28,6 @@ switched off in the dynamics (``mjDSBL_LIMIT``, ``mjDSBL_FRICTIONLOSS``, ``mjDSB
 in ``jnt_range`` for checks), viscous joint damping from the URDF is kept, and ``mjENBL_INVDISCRETE`` makes
 ``mj_inverse`` consistent with the discrete step. ``mjDSBL_AUTORESET``: a diverged state is never reset
 silently (the simulator raises instead). The xArm's URDF dry friction is therefore not simulated.
-
-Contacts are for detection only. Robot geoms have ``contype = ROBOT_BIT, conaffinity = 0`` and floor and
-obstacle geoms ``contype = 0, conaffinity = ROBOT_BIT``: robot-obstacle and robot-floor pairs are collided,
-robot-robot (self-collision is the controller's business) and obstacle-obstacle pairs are not. The dynamics
-runs with ``mjDSBL_CONTACT`` (no contact forces: obstacles never push the robot, and the commanded
-acceleration is realized even in penetration); :func:`detect_contacts` runs MuJoCo's collision detection on
-demand and fills ``data.contact`` with signed distances (``dist < 0`` is penetration). These contacts are the
-ground truth for "collided". Links welded to the world (the robot base) are never collided with the floor or
-any obstacle, static or moving (MuJoCo's weld and parent filters); the base cannot move anyway.
 """
 
 from __future__ import annotations
@@ -48,10 +40,26 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from rmp.geometry.primitives import Box, Capsule, Plane, Sphere
 from robots.errors import RobotError
 from robots.mesh_convert import mujoco_mesh
-from robots.mujoco_meshes import add_field_geoms
+from robots.mujoco_world import (
+    FLOOR,
+    MOVING_RGBA,
+    OBSTACLE_GROUP,
+    OBSTACLE_PREFIX,
+    OBSTACLE_RGBA,
+    ROBOT_BIT,
+    ObstacleError,
+    add_obstacle,
+    add_world,
+    detect_contacts,
+    detection_only,
+    matrix_to_quat,
+    obstacle_name,
+    obstacle_pose,
+    quat_to_matrix,
+    rotation_z_to,
+)
 from robots.robot import Robot
 from robots.spec import SPECS
 from robots.urdf_edit import bounded_urdf
@@ -59,18 +67,7 @@ from robots.urdf_file import resolve_mesh
 
 EE_SITE = "ee"
 """Name of the tool-centre site (at ``robot.ee_frame``)."""
-FLOOR = "floor"
-"""Name of the floor geom."""
-OBSTACLE_PREFIX = "obstacle_"
-"""Obstacle ``i`` is the geom (and body) ``f"{OBSTACLE_PREFIX}{i}"``."""
-ROBOT_BIT = 1
-"""Collision bit shared by robot geoms (contype) and floor/obstacle geoms (conaffinity)."""
-OBSTACLE_GROUP = 2
-"""Geom group of the obstacles (robot and floor are group 0): what depth cameras render."""
-
 ROBOT_RGBA = (0.85, 0.85, 0.88, 1.0)
-OBSTACLE_RGBA = (0.85, 0.25, 0.2, 0.6)
-MOVING_RGBA = (0.95, 0.55, 0.1, 0.6)
 PHYSICS_DISABLED = (
     mujoco.mjtDisableBit.mjDSBL_CONTACT,
     mujoco.mjtDisableBit.mjDSBL_EULERDAMP,
@@ -79,15 +76,6 @@ PHYSICS_DISABLED = (
     mujoco.mjtDisableBit.mjDSBL_EQUALITY,
     mujoco.mjtDisableBit.mjDSBL_AUTORESET,
 )
-
-
-class ObstacleError(RobotError, ValueError):
-    """An obstacle that is not one of the primitives, or a ``moving`` index out of range."""
-
-
-def obstacle_name(index: int) -> str:
-    """Return the geom (and body) name of obstacle ``index``."""
-    return f"{OBSTACLE_PREFIX}{index}"
 
 
 def build_model(
@@ -267,149 +255,33 @@ def set_physics_options(spec: mujoco.MjSpec) -> None:
     spec.option.enableflags |= int(mujoco.mjtEnableBit.mjENBL_INVDISCRETE)
 
 
-def add_world(spec: mujoco.MjSpec, floor: bool) -> None:
-    """Add lights and, if ``floor``, a checkered plane at ``z = 0``."""
-    key = spec.worldbody.add_light()
-    key.name = "key"
-    key.pos = [1.0, -1.0, 3.0]
-    key.dir = [-0.3, 0.3, -1.0]
-    fill = spec.worldbody.add_light()
-    fill.name = "fill"
-    fill.pos = [-1.5, 1.0, 2.5]
-    fill.dir = [0.5, -0.3, -1.0]
-    fill.diffuse = [0.4, 0.4, 0.4]
-    fill.castshadow = False
-    if not floor:
-        return
-    texture = spec.add_texture()
-    texture.name = "grid"
-    texture.type = mujoco.mjtTexture.mjTEXTURE_2D
-    texture.builtin = mujoco.mjtBuiltin.mjBUILTIN_CHECKER
-    texture.rgb1 = [0.32, 0.34, 0.38]
-    texture.rgb2 = [0.24, 0.26, 0.3]
-    texture.width = texture.height = 256
-    material = spec.add_material()
-    material.name = "grid"
-    material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "grid"
-    material.texrepeat = [8.0, 8.0]
-    geom = spec.worldbody.add_geom()
-    geom.name = FLOOR
-    geom.type = mujoco.mjtGeom.mjGEOM_PLANE
-    geom.size = [2.0, 2.0, 0.05]
-    geom.material = "grid"
-    detection_only(geom)
-
-
-def add_obstacle(spec: mujoco.MjSpec, index: int, obstacle, mocap: bool) -> None:
-    """Add ``obstacle`` as the geom ``obstacle_{index}`` in a body of the same name.
-
-    The body frame is the primitive's frame (:func:`obstacle_pose`); the geom sits at its origin.
-    """
-    position, rotation = obstacle_pose(obstacle)
-    body = spec.worldbody.add_body()
-    body.name = obstacle_name(index)
-    body.mocap = mocap
-    body.pos = position
-    body.quat = matrix_to_quat(rotation)
-    if hasattr(obstacle, "field_query"):  # a mesh or a point cloud (robots.mujoco_meshes)
-        for geom in add_field_geoms(spec, body, obstacle_name(index), obstacle, OBSTACLE_RGBA):
-            detection_only(geom)
-            geom.group = OBSTACLE_GROUP
-        return
-    geom = body.add_geom()
-    geom.name = obstacle_name(index)
-    geom.rgba = MOVING_RGBA if mocap else OBSTACLE_RGBA
-    if isinstance(obstacle, Sphere):
-        geom.type = mujoco.mjtGeom.mjGEOM_SPHERE
-        geom.size = [obstacle.radius, 0.0, 0.0]
-    elif isinstance(obstacle, Box):
-        geom.type = mujoco.mjtGeom.mjGEOM_BOX
-        geom.size = obstacle.half_extents
-    elif isinstance(obstacle, Capsule):
-        half_length = 0.5 * float(np.linalg.norm(obstacle.b - obstacle.a))
-        if half_length < 1e-9:  # a degenerate capsule is a sphere
-            geom.type = mujoco.mjtGeom.mjGEOM_SPHERE
-            geom.size = [obstacle.radius, 0.0, 0.0]
-        else:
-            geom.type = mujoco.mjtGeom.mjGEOM_CAPSULE
-            geom.size = [obstacle.radius, half_length, 0.0]
-    elif isinstance(obstacle, Plane):
-        geom.type = mujoco.mjtGeom.mjGEOM_PLANE
-        geom.size = [1.0, 1.0, 0.05]
-    else:
-        raise ObstacleError(
-            f"obstacle {index} is a {type(obstacle).__name__}; valid types: Sphere, Box, Capsule, Plane"
-        )
-    detection_only(geom)
-    geom.group = OBSTACLE_GROUP
-
-
-def detection_only(geom) -> None:
-    """Make ``geom`` collide with robot geoms only (touching or penetrating pairs; zero margin)."""
-    geom.contype, geom.conaffinity = 0, ROBOT_BIT
-    geom.margin = geom.gap = 0.0
-    geom.group = 0
-
-
-def detect_contacts(model: mujoco.MjModel, data: mujoco.MjData) -> int:
-    """Run collision detection at the current kinematics; return ``data.ncon``.
-
-    The physics runs with ``mjDSBL_CONTACT`` set; this clears the flag for one ``mj_collision`` call (which
-    needs fresh ``geom_xpos``/``geom_xmat``, e.g. after ``mj_kinematics`` or a step) and restores it, so the
-    contacts appear in ``data.contact`` without ever entering the dynamics. The next step empties them.
-    """
-    flags = model.opt.disableflags
-    model.opt.disableflags = flags & ~int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
-    try:
-        mujoco.mj_collision(model, data)
-    finally:
-        model.opt.disableflags = flags
-    return data.ncon
-
-
-def obstacle_pose(obstacle) -> tuple[np.ndarray, np.ndarray]:
-    """Return the frame of a primitive: origin [m] (``obstacle.position``) and world-from-frame rotation.
-
-    Sphere: identity; box: its rotation; capsule: local ``z`` along ``b - a``; plane: local ``z`` along the
-    normal (MuJoCo's plane occupies ``z <= 0`` locally, the primitive's ``normal . p <= offset``).
-    """
-    if isinstance(obstacle, Box):
-        return np.asarray(obstacle.center, float), np.asarray(obstacle.rotation, float)
-    if isinstance(obstacle, Capsule):
-        return np.asarray(obstacle.position, float), rotation_z_to(obstacle.b - obstacle.a)
-    if isinstance(obstacle, Plane):
-        return np.asarray(obstacle.position, float), rotation_z_to(obstacle.normal)
-    if isinstance(obstacle, Sphere):
-        return np.asarray(obstacle.center, float), np.eye(3)
-    if hasattr(obstacle, "field_query"):  # meshes and clouds are in world coordinates
-        return np.zeros(3), np.eye(3)
-    raise ObstacleError(
-        f"a {type(obstacle).__name__} is not an obstacle; valid types: Sphere, Box, Capsule, Plane"
-    )
-
-
-def rotation_z_to(direction) -> np.ndarray:
-    """Return a rotation whose third column is ``direction`` normalized (identity for a zero vector)."""
-    direction = np.asarray(direction, dtype=float)
-    norm = np.linalg.norm(direction)
-    if norm < 1e-12:
-        return np.eye(3)
-    z = direction / norm
-    quat = np.zeros(4)
-    mujoco.mju_quatZ2Vec(quat, z)
-    return quat_to_matrix(quat)
-
-
-def quat_to_matrix(quat) -> np.ndarray:
-    """Return the rotation matrix of a MuJoCo quaternion ``(w, x, y, z)``."""
-    matrix = np.zeros(9)
-    quat = np.asarray(quat, dtype=float)
-    mujoco.mju_quat2Mat(matrix, quat / np.linalg.norm(quat))
-    return matrix.reshape(3, 3)
-
-
-def matrix_to_quat(rotation) -> np.ndarray:
-    """Return the MuJoCo quaternion ``(w, x, y, z)`` of a rotation matrix."""
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rotation, dtype=float).reshape(9))
-    return quat
+__all__ = [
+    "EE_SITE",
+    "FLOOR",
+    "MOVING_RGBA",
+    "OBSTACLE_GROUP",
+    "OBSTACLE_PREFIX",
+    "OBSTACLE_RGBA",
+    "ObstacleError",
+    "PHYSICS_DISABLED",
+    "ROBOT_BIT",
+    "ROBOT_RGBA",
+    "add_ee_site",
+    "add_motors",
+    "add_obstacle",
+    "add_world",
+    "build_model",
+    "build_spec",
+    "detect_contacts",
+    "detection_only",
+    "lock_joints",
+    "matrix_to_quat",
+    "name_robot_geoms",
+    "obstacle_name",
+    "obstacle_pose",
+    "quat_to_matrix",
+    "resolve_package",
+    "rotation_z_to",
+    "set_physics_options",
+    "urdf_text",
+]
