@@ -10,96 +10,21 @@ computed by value iteration per objective. The composite agent acts with the uti
 ``Q_i(s, .)`` in each state (:func:`rmp.centroids.utility.utility_centroid`); rolling it out decides
 whether it reaches a terminal (goal) state or stays stuck.
 
-The three examples of the policy-centroid paper are built here: :func:`three_state`, :func:`pacboy` and
-:func:`tyranny`.
+The problem type is :class:`~rmp.centroids.tabular_mdp.TabularMdp`; the three examples of the
+policy-centroid paper (:func:`three_state`, :func:`pacboy`, :func:`tyranny`) are built in
+:mod:`rmp.centroids.mdp_examples`. Both are re-exported here.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
+from rmp.centroids.mdp_examples import PACBOY_MOVES, pacboy, three_state, tyranny
+from rmp.centroids.tabular_mdp import TabularMdp
 from rmp.centroids.utility import argmin_first, centroid_keys, check_weights
-from rmp.errors import InvalidGain, NonFiniteError, RmpError, ShapeError
-
-
-@dataclass(frozen=True)
-class TabularMdp:
-    """A finite MDP with several reward functions (one per objective).
-
-    Attributes:
-        P: Transition probabilities, shape ``(A, S, S)``; ``P[a, s]`` sums to 1.
-        R: Expected rewards, shape ``(T, S, A)``: objective ``i`` receives ``R[i, s, a]`` for ``a`` in ``s``.
-        terminal: Absorbing states with value 0, shape ``(S,)`` (bool).
-        start: Initial state index.
-        state_names: One name per state.
-        action_names: One name per action.
-        objective_names: One name per objective.
-
-    """
-
-    P: np.ndarray
-    R: np.ndarray
-    terminal: np.ndarray
-    start: int
-    state_names: tuple[str, ...]
-    action_names: tuple[str, ...]
-    objective_names: tuple[str, ...]
-
-    def __post_init__(self):
-        """Validate shapes and probabilities; store read-only float arrays."""
-        P = np.array(self.P, dtype=float)
-        R = np.array(self.R, dtype=float)
-        terminal = np.array(self.terminal, dtype=bool)
-        if P.ndim != 3 or P.shape[1] != P.shape[2]:
-            raise ShapeError("P", "(A, S, S)", P.shape)
-        A, S, _ = P.shape
-        if R.ndim != 3 or R.shape[1:] != (S, A):
-            raise ShapeError("R", f"(T, {S}, {A})", R.shape)
-        if terminal.shape != (S,):
-            raise ShapeError("terminal", (S,), terminal.shape)
-        if not (np.all(np.isfinite(P)) and np.all(np.isfinite(R))):
-            raise NonFiniteError("P or R contains NaN or infinity")
-        if np.any(P < 0.0) or not np.allclose(P.sum(axis=2), 1.0):
-            raise InvalidGain("P[a, s] must be a probability distribution over next states")
-        if not 0 <= int(self.start) < S:
-            raise InvalidGain(f"start must be a state index in [0, {S}), got {self.start}")
-        for what, names, n in (
-            ("state_names", self.state_names, S),
-            ("action_names", self.action_names, A),
-            ("objective_names", self.objective_names, R.shape[0]),
-        ):
-            if len(names) != n:
-                raise ShapeError(what, (n,), (len(names),))
-        for name, value in (("P", P), ("R", R), ("terminal", terminal)):
-            value.setflags(write=False)
-            object.__setattr__(self, name, value)
-        object.__setattr__(self, "start", int(self.start))
-        for name in ("state_names", "action_names", "objective_names"):
-            object.__setattr__(self, name, tuple(getattr(self, name)))
-
-    @property
-    def n_states(self) -> int:
-        """Number of states ``S``."""
-        return self.P.shape[1]
-
-    @property
-    def n_actions(self) -> int:
-        """Number of actions ``A``."""
-        return self.P.shape[0]
-
-    @property
-    def n_objectives(self) -> int:
-        """Number of objectives ``T``."""
-        return self.R.shape[0]
-
-    def state(self, name: str) -> int:
-        """Index of the state called ``name``; the error lists the valid names."""
-        if name not in self.state_names:
-            raise RmpError(f"unknown state {name!r}; valid states: {', '.join(self.state_names)}")
-        return self.state_names.index(name)
+from rmp.errors import InvalidGain, NonFiniteError, ShapeError
 
 
 def _check_gamma(gamma) -> float:
@@ -280,129 +205,16 @@ def discount_threshold(
     return 0.5 * (lo + hi)
 
 
-def _deterministic(next_state: np.ndarray, A: int, S: int) -> np.ndarray:
-    """Transition tensor ``(A, S, S)`` from a table ``next_state[s, a]``."""
-    P = np.zeros((A, S, S))
-    s = np.arange(S)
-    for a in range(A):
-        P[a, s, next_state[:, a]] = 1.0
-    return P
-
-
-def three_state(reward: float = 1.0) -> TabularMdp:
-    """Build the three-state example: from ``s0``, ``a0`` stays, ``a1`` / ``a2`` end in goal ``g1`` / ``g2``.
-
-    Objective ``i`` (``i = 1, 2``) receives ``reward`` on the action that enters ``g_i`` and nothing else;
-    both goals are terminal. Egocentrically ``Q_i(s0) = (gamma R, R, 0)`` up to the order of the actions, so
-    with ``beta = 1`` the centroid stays in ``s0`` (stuck) exactly when ``2 (1 - gamma) < 1``, that is
-    ``gamma > 1/2``.
-
-    Args:
-        reward: The goal reward ``R > 0``.
-
-    """
-    if not reward > 0:
-        raise InvalidGain(f"reward must be > 0, got {reward}")
-    S, A = 3, 3  # states s0, g1, g2; actions a0 (stay), a1, a2
-    next_state = np.array([[0, 1, 2], [1, 1, 1], [2, 2, 2]])
-    R = np.zeros((2, S, A))
-    R[0, 0, 1] = reward
-    R[1, 0, 2] = reward
-    return TabularMdp(
-        P=_deterministic(next_state, A, S),
-        R=R,
-        terminal=np.array([False, True, True]),
-        start=0,
-        state_names=("s0", "g1", "g2"),
-        action_names=("a0", "a1", "a2"),
-        objective_names=("goal 1", "goal 2"),
-    )
-
-
-#: Actions of :func:`pacboy` and their grid displacements ``(dx, dy)`` (``y`` points up).
-PACBOY_MOVES = {"up": (0, 1), "down": (0, -1), "left": (-1, 0), "right": (1, 0)}
-
-
-def pacboy(distance: int = 3, reward: float = 1.0) -> TabularMdp:
-    """Build the PacBoy attractor example: an open grid with a pellet up, left and right of the agent.
-
-    The grid is ``2 k + 1`` cells wide and ``k + 1`` high (``k = distance``); the agent starts at the middle
-    of the bottom row, ``(k, 0)``, and the pellets lie at ``(k, k)`` (up), ``(0, 0)`` (left) and ``(2 k, 0)``
-    (right), each ``k`` moves away. Actions move one cell; a move off the grid keeps the agent in place, so
-    at the start ``down`` stays. Objective ``i`` receives ``reward`` for the move that eats pellet ``i``;
-    eating any pellet ends the episode (pellet cells are terminal).
-
-    Args:
-        distance: ``k >= 1``, moves from the start to each pellet.
-        reward: Pellet reward ``> 0``.
-
-    """
-    k = int(distance)
-    if k < 1 or k != distance:
-        raise InvalidGain(f"distance must be an integer >= 1, got {distance}")
-    if not reward > 0:
-        raise InvalidGain(f"reward must be > 0, got {reward}")
-    W, H = 2 * k + 1, k + 1
-    S, A = W * H, len(PACBOY_MOVES)
-
-    def index(x: int, y: int) -> int:
-        return y * W + x
-
-    pellets = [index(k, k), index(0, 0), index(2 * k, 0)]
-    next_state = np.empty((S, A), dtype=int)
-    for y in range(H):
-        for x in range(W):
-            for a, (dx, dy) in enumerate(PACBOY_MOVES.values()):
-                nx, ny = x + dx, y + dy
-                next_state[index(x, y), a] = index(nx, ny) if 0 <= nx < W and 0 <= ny < H else index(x, y)
-    terminal = np.zeros(S, dtype=bool)
-    terminal[pellets] = True
-    next_state[terminal] = np.arange(S)[terminal, None]
-    R = np.zeros((3, S, A))
-    for i, pellet in enumerate(pellets):
-        R[i] = np.where((next_state == pellet) & ~terminal[:, None], reward, 0.0)
-    return TabularMdp(
-        P=_deterministic(next_state, A, S),
-        R=R,
-        terminal=terminal,
-        start=index(k, 0),
-        state_names=tuple(f"({x},{y})" for y in range(H) for x in range(W)),
-        action_names=tuple(PACBOY_MOVES),
-        objective_names=("pellet up", "pellet left", "pellet right"),
-    )
-
-
-def tyranny(n: int, d: float = 1.0, eps_ratio: float = 0.1) -> TabularMdp:
-    """Build the tyranny-of-the-majority example: one safety objective against ``n`` goal objectives.
-
-    From ``s0`` the agent takes ``safe`` (to terminal ``safe end``) or ``unsafe`` (to terminal
-    ``unsafe end``). The safety objective loses ``d`` on ``unsafe``; each goal objective loses
-    ``eps = eps_ratio d`` on ``safe`` (the detour). Egocentrically the safety objective's regret of ``unsafe``
-    is ``d`` and each goal objective's regret of ``safe`` is ``eps``, so with ``beta = 1`` the centroid is
-    unsafe exactly when ``n eps > d``.
-
-    Args:
-        n: Number of goal objectives ``>= 1``.
-        d: Safety disadvantage ``> 0`` (reward units).
-        eps_ratio: ``eps / d > 0``.
-
-    """
-    if int(n) != n or n < 1:
-        raise InvalidGain(f"n must be an integer >= 1, got {n}")
-    if not (d > 0 and eps_ratio > 0):
-        raise InvalidGain(f"d and eps_ratio must be > 0, got {d}, {eps_ratio}")
-    n = int(n)
-    S, A = 3, 2  # states s0, safe end, unsafe end; actions safe, unsafe
-    next_state = np.array([[1, 2], [1, 1], [2, 2]])
-    R = np.zeros((1 + n, S, A))
-    R[0, 0, 1] = -d
-    R[1:, 0, 0] = -eps_ratio * d
-    return TabularMdp(
-        P=_deterministic(next_state, A, S),
-        R=R,
-        terminal=np.array([False, True, True]),
-        start=0,
-        state_names=("s0", "safe end", "unsafe end"),
-        action_names=("safe", "unsafe"),
-        objective_names=("safety",) + tuple(f"goal {j + 1}" for j in range(n)),
-    )
+__all__ = [
+    "PACBOY_MOVES",
+    "Rollout",
+    "TabularMdp",
+    "centroid_policy",
+    "discount_threshold",
+    "pacboy",
+    "reaches_goal",
+    "rollout",
+    "three_state",
+    "tyranny",
+    "value_iteration",
+]
