@@ -43,128 +43,20 @@ a tight edge of feasible duals, hence the permutation is optimal (up to floating
 reduced costs, as in any implementation). A better start only saves augmentations. Among exactly tied optima
 the permutation returned may differ from scipy's; ties are exact when two rows or two columns of ``C``
 repeat, which the kernel can detect (``defer_ties``) so that the caller lets scipy break them.
+
+The candidate duals of step 1 and the tie test are in :mod:`rmp.centroids.assignment_duals`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from rmp.centroids.assignment_duals import chain_duals, column_minima, has_repeated_lines
 from rmp.errors import NonFiniteError, ShapeError
-from rmp.kernels.jit import inline, njit
+from rmp.kernels.jit import njit
 
 #: Augmenting row reduction passes (step 3 of the module docstring).
 ROW_REDUCTION_PASSES = 2
-
-
-@njit
-def _all_finite(C: np.ndarray) -> bool:
-    n = C.shape[0]
-    for k in range(n):
-        for j in range(n):
-            if not np.isfinite(C[k, j]):
-                return False
-    return True
-
-
-@njit
-def _order(key: np.ndarray, sign: float) -> np.ndarray:
-    """Indices sorting ``sign * key`` ascending.
-
-    Insertion sort up to 48 entries (much cheaper there than ``np.argsort``), ``np.argsort`` beyond.
-    """
-    n = key.shape[0]
-    if n > 48:
-        return np.argsort(sign * key)
-    order = np.empty(n, dtype=np.int64)
-    for i in range(n):
-        x = sign * key[i]
-        p = i
-        while p > 0 and sign * key[order[p - 1]] > x:
-            order[p] = order[p - 1]
-            p -= 1
-        order[p] = i
-    return order
-
-
-@njit
-def _repeats_in_order(C: np.ndarray, key: np.ndarray, order: np.ndarray, columns: bool) -> bool:
-    """Whether two rows (or columns) of ``C`` are equal.
-
-    ``key`` is equal on equal lines (so equal lines are neighbours in its sort ``order``).
-    """
-    n = C.shape[0]
-    start = 0
-    while start < n:
-        stop = start + 1
-        while stop < n and key[order[stop]] == key[order[start]]:
-            stop += 1
-        for p in range(start, stop):
-            for q in range(p + 1, stop):
-                x, y = order[p], order[q]
-                same = True
-                for t in range(n):
-                    if (C[t, x] != C[t, y]) if columns else (C[x, t] != C[y, t]):
-                        same = False
-                        break
-                if same:
-                    return True
-        start = stop
-    return False
-
-
-@njit
-def _chain_duals(C: np.ndarray, v: np.ndarray, defer_ties: bool) -> int:
-    """Column duals ``v`` along the rank-one chain of the double-centered costs (step 1).
-
-    Returns -1 when ``C`` is not finite, 1 when ``defer_ties`` is set and two rows or two columns of ``C`` are
-    equal (equal lines have equal power-iteration coordinates, so they are adjacent in the chain), else 0.
-    """
-    n = C.shape[0]
-    a = np.empty(n)
-    b = np.empty(n)
-    for j in range(n):  # start: any vector with a component along the leading right singular vector
-        b[j] = C[0, j] - C[n - 1, j]
-    b -= b.mean()  # with b centered, the column means of C drop out of C b
-    for k in range(n):
-        s0 = s1 = s2 = s3 = 0.0
-        j = 0
-        while j + 4 <= n:
-            s0 += C[k, j] * b[j]
-            s1 += C[k, j + 1] * b[j + 1]
-            s2 += C[k, j + 2] * b[j + 2]
-            s3 += C[k, j + 3] * b[j + 3]
-            j += 4
-        while j < n:
-            s0 += C[k, j] * b[j]
-            j += 1
-        a[k] = (s0 + s1) + (s2 + s3)
-    a -= a.mean()  # and the row means drop out of C^T a
-    b[:] = 0.0
-    for k in range(n):
-        ak = a[k]
-        for j in range(n):
-            b[j] += C[k, j] * ak
-    finite = True
-    for k in range(n):
-        finite = finite and np.isfinite(a[k]) and np.isfinite(b[k])
-    if not finite:  # a non-finite entry of C always reaches a and b
-        if not _all_finite(C):
-            return -1
-        v[:] = 0.0  # finite costs so large that the products overflow
-        return 1 if defer_ties and has_repeated_lines(C) else 0
-    rows = _order(a, 1.0)
-    cols = _order(b, -1.0)
-    if defer_ties and (_repeats_in_order(C, a, rows, False) or _repeats_in_order(C, b, cols, True)):
-        return 1
-    v[cols[0]] = 0.0
-    for r in range(1, n):
-        k, k0, j, j0 = rows[r], rows[r - 1], cols[r], cols[r - 1]
-        lo = C[k, j] - C[k, j0]
-        hi = C[k0, j] - C[k0, j0]
-        v[j] = v[j0] + 0.5 * (lo + hi)
-    if not np.isfinite(v).all():
-        v[:] = 0.0
-    return 0
 
 
 @njit
@@ -300,36 +192,6 @@ def _augment(C, u, v, col4row, row4col, start, dist, path, in_rows, in_cols, rem
     return 0
 
 
-@inline
-def _equal_rows(C: np.ndarray, p: int, q: int) -> bool:
-    for t in range(C.shape[1]):
-        if C[p, t] != C[q, t]:
-            return False
-    return True
-
-
-@njit
-def has_repeated_lines(C: np.ndarray) -> bool:
-    """Whether two rows or two columns of the square ``C`` are exactly equal (then optima tie exactly)."""
-    n, Ct = C.shape[0], C.T
-    for p in range(n):
-        for q in range(p + 1, n):
-            if _equal_rows(C, p, q) or _equal_rows(Ct, p, q):
-                return True
-    return False
-
-
-@njit
-def _column_minima(C: np.ndarray, v: np.ndarray) -> None:
-    n = C.shape[0]
-    for j in range(n):
-        v[j] = C[0, j]
-    for k in range(1, n):
-        for j in range(n):
-            if C[k, j] < v[j]:
-                v[j] = C[k, j]
-
-
 @njit
 def assignment_kernel(
     C: np.ndarray, col4row: np.ndarray, duals: np.ndarray, warm: bool, defer_ties: bool
@@ -357,7 +219,7 @@ def assignment_kernel(
         return 0
     u = np.empty(n)
     v = np.empty(n)
-    status = _chain_duals(C, v, defer_ties)
+    status = chain_duals(C, v, defer_ties)
     if status != 0:
         return status
     row4col = np.empty(n, dtype=np.int64)
@@ -377,7 +239,7 @@ def assignment_kernel(
                 if 4 * count <= n:  # the chain is good (near rank-one costs)
                     continue
                 v2 = np.empty(n)
-                _column_minima(C, v2)
+                column_minima(C, v2)
             count2 = _reduce_rows(C, v2, u2, col2, row2, free2)
             if count2 < count:
                 v, count = v2, count2
@@ -438,3 +300,6 @@ def linear_assignment(costs) -> np.ndarray:
     if assignment_kernel(C, s, np.empty(C.shape[0]), False, False) < 0:
         raise NonFiniteError("assignment costs contain NaN or infinity")
     return s
+
+
+__all__ = ["ROW_REDUCTION_PASSES", "assignment_kernel", "has_repeated_lines", "linear_assignment"]
