@@ -1,5 +1,14 @@
 """Robot descriptions: Pinocchio (and MuJoCo) models of arms from example-robot-data.
 
+What lives here: loading a robot (:mod:`robots.load`, by name from example-robot-data or by URDF path
+with its SRDF and Lula files), the :class:`robots.Robot` it returns, the control spheres fitted to its
+collision geometry and their cache, the self-collision pairs, and its MuJoCo model built from the same URDF
+(:mod:`robots.mujoco_model`, the world around it in :mod:`robots.mujoco_world`). Per-robot data files live
+in ``robots/data``.
+
+Layer: may import ``rmp``; nothing of ``viz`` or ``scenarios``. The MuJoCo model places ``rmp.geometry``
+obstacles, so it takes their types from there.
+
 >>> import robots
 >>> robot = robots.load("panda")
 >>> robot.nv

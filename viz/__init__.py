@@ -6,6 +6,9 @@
 
 Only :mod:`viz.errors` is imported here, so ``from viz import VizUnavailable`` works without meshcat (the
 ``viz`` extra: ``pip install 'rmp-centroids[viz]'``).
+
+Layer: may import ``rmp`` and ``robots``; nothing of ``scenarios`` (a run is drawn from what the runner
+hands over: the robot, its obstacles, states and traces).
 """
 
 from viz.errors import VizUnavailable

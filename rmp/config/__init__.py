@@ -1,5 +1,8 @@
 """RMPflow configuration files: leaf and resolver parameters in the Isaac Sim / Lula YAML layout.
 
+Layer: may import no other package of the project; inside ``rmp`` its errors and file helpers, and the
+leaves' and resolvers' parameter declarations (:mod:`rmp.leaves`, :mod:`rmp.resolvers`).
+
 >>> from rmp import config
 >>> text = config.dumps(config.defaults())
 >>> config.loads(text).same_parameters(config.defaults())

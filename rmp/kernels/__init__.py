@@ -16,4 +16,7 @@ state in its map module, the primitive distances in :mod:`rmp.geometry.distance`
 :mod:`rmp.centroids.assignment`. Each kernel is the only implementation of its formula; the docstrings of
 the modules that call them state the math. Returning an array from a kernel costs about 0.35 us, so maps
 with fixed-size outputs write into buffers they own (see :class:`rmp.maps.base.TaskState`).
+
+Layer: may import no other package of the project, and nothing of ``rmp`` outside this package: every
+other part of ``rmp`` may call a kernel, a kernel calls no other part of ``rmp``.
 """

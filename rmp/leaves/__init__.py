@@ -1,6 +1,9 @@
 """RMP leaves: one file per policy, each docstring stating its task map, Jacobian, acceleration and metric.
 
 ``LEAVES`` maps the production RMPflow family names (used in scenario files) to the classes.
+
+Layer: may import no other package of the project; inside ``rmp`` the algebra, kinematics, distributions,
+errors, kernels, :mod:`rmp.maps` and :mod:`rmp.geometry` (never the flow or the resolvers).
 """
 
 from rmp.leaves.base import Leaf, LeafTerms

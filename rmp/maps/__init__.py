@@ -3,6 +3,9 @@
 Each returns stacked task values, velocities, Jacobians and ``Jdot q_dot`` (a :class:`TaskState`).
 A :class:`Node` is a user-defined map on another map's output (the nodes of the RMP tree), and
 :func:`check` compares a node's derivatives with finite differences.
+
+Layer: may import no other package of the project; inside ``rmp`` the kinematics, errors, kernels and
+:mod:`rmp.geometry` (never the leaves, the flow or the resolvers).
 """
 
 from rmp.maps.base import TaskMap, TaskState, empty_state

@@ -1,4 +1,13 @@
-"""Resolvers: policy centroids in joint space. ``RESOLVERS`` maps names to classes."""
+"""Resolvers: policy centroids in joint space. ``RESOLVERS`` maps names to classes.
+
+What lives here: the resolver contract (:mod:`rmp.resolvers.base`), the metric-weighted least squares
+(:mod:`rmp.resolvers.deterministic`), the same inside joint limits (:mod:`rmp.resolvers.constrained`, a box
+QP), the Wasserstein barycenter of stochastic leaves (:mod:`rmp.resolvers.wasserstein`) and its baseline of
+one draw per leaf (:mod:`rmp.resolvers.sampled`).
+
+Layer: may import no other package of the project; inside ``rmp`` the algebra, the errors, the kernels and
+:mod:`rmp.centroids` (never the leaves or the flow: a resolver sees only what the flow hands it).
+"""
 
 from rmp.errors import InvalidGain
 from rmp.resolvers.base import Problem, Resolver

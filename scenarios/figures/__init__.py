@@ -3,6 +3,9 @@
 Each figure is one module with ``compute(resolution=None, seeds=None) -> dict`` (the data behind the plot,
 JSON-serializable) and ``plot(data, path)`` (writes the image with matplotlib's Agg backend). ``resolution``
 and ``seeds`` shrink the computation for tests; ``None`` means the published settings.
+
+Layer: may import ``rmp`` (only :mod:`rmp.centroids`); nothing else of the project, not even the rest of
+``scenarios``.
 """
 
 from __future__ import annotations

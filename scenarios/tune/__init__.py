@@ -5,4 +5,7 @@
 - :mod:`scenarios.tune.score`: evaluating a configuration on a suite and the lexicographic loss;
 - :mod:`scenarios.tune.study`: the stored, resumable study;
 - :mod:`scenarios.tune.plot`: optimisation history and parameter importances.
+
+Layer: may import ``rmp`` (its configuration files and leaves) and the rest of ``scenarios`` (suites and
+sweeps).
 """
