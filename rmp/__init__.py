@@ -1,11 +1,12 @@
 """rmp-centroids: Riemannian Motion Policies on Pinocchio, composed as policy centroids.
 
 What lives here: the RMP algebra (:mod:`rmp.algebra`), the kinematics pass (:mod:`rmp.kinematics`), the
-flow that pulls leaves back and resolves them (:mod:`rmp.flow`), leaf distributions (:mod:`rmp.distributions`),
-the robot-loop controller (:mod:`rmp.controller`), typed errors (:mod:`rmp.errors`), and the sub-packages
-:mod:`rmp.maps` (task maps, nodes), :mod:`rmp.leaves` (policies), :mod:`rmp.resolvers` (joint-space centroids),
-:mod:`rmp.centroids` (the Wasserstein barycenter and the paper's other centroids), :mod:`rmp.geometry`
-(obstacles), :mod:`rmp.config` (RMPflow configuration files) and :mod:`rmp.kernels` (compiled inner loops).
+flow that pulls leaves back and resolves them (:mod:`rmp.flow`), leaf distributions
+(:mod:`rmp.distributions`), the robot-loop controller (:mod:`rmp.controller`), typed errors
+(:mod:`rmp.errors`), and the sub-packages :mod:`rmp.maps` (task maps, nodes), :mod:`rmp.leaves` (policies),
+:mod:`rmp.resolvers` (joint-space centroids), :mod:`rmp.centroids` (the Wasserstein barycenter and the
+paper's other centroids), :mod:`rmp.geometry` (obstacles), :mod:`rmp.config` (RMPflow configuration files)
+and :mod:`rmp.kernels` (compiled inner loops).
 
 Layer: may import no other package of the project. ``robots``, ``viz`` and ``scenarios`` build on it; a robot
 comes in as an object (what ``robots.load`` returns, or anything shaped like it), never as an import.
