@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 
-from rmp.centroids.lapack import cholesky, positive_definite
+from rmp.centroids.lapack import cholesky, eigh, positive_definite
 from rmp.errors import InvalidGain, NonFiniteError, ShapeError
 from rmp.kernels.checks import finite
 from rmp.kernels.jit import njit
@@ -62,13 +63,33 @@ def _metric_factors(M: np.ndarray) -> np.ndarray:
         L = cholesky(M)
         if finite(L):
             return L.transpose(0, 2, 1)
-    lam, V = np.linalg.eigh(M)
-    scale = np.maximum(np.abs(lam).max(axis=1), 1.0)
-    bad = lam[:, 0] < -METRIC_RTOL * scale
-    if bad.any():
-        i = int(np.argmax(bad))
+    lam, V = eigh(M)
+    Rt = np.empty_like(M)  # R transposed: R keeps the memory layout of V^T (the products downstream see it)
+    i = _eigen_factors(lam, V, Rt)
+    if i >= 0:
         raise InvalidGain(f"metrics[{i}] must be positive semi-definite, smallest eigenvalue {lam[i, 0]:.3g}")
-    return np.sqrt(np.clip(lam, 0.0, None))[:, :, None] * V.transpose(0, 2, 1)
+    return Rt.transpose(0, 2, 1)
+
+
+@njit
+def _eigen_factors(lam: np.ndarray, V: np.ndarray, Rt: np.ndarray) -> int:
+    """Factors ``Rt[i] = R_i^T = V_i diag(sqrt(max(lambda_i, 0)))``, or the first ``i`` with lambda < 0.
+
+    Negative: ``lambda_min < -METRIC_RTOL max(1, max |lambda|)``. Returns -1 when there is none (``Rt`` is
+    then filled); the arithmetic is numpy's (one square root and one product per entry).
+    """
+    count, m = lam.shape
+    for i in range(count):
+        scale = 1.0
+        for r in range(m):
+            scale = max(scale, abs(lam[i, r]))
+        if lam[i, 0] < -METRIC_RTOL * scale:
+            return i
+        for r in range(m):
+            root = math.sqrt(max(lam[i, r], 0.0))
+            for c in range(m):
+                Rt[i, c, r] = root * V[i, c, r]
+    return -1
 
 
 def _pad(J: list[np.ndarray], M: list[np.ndarray], n: int) -> tuple[np.ndarray, np.ndarray]:

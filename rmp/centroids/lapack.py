@@ -1,13 +1,15 @@
 """numpy's own LAPACK routines for the barycenter's small matrices, without the per-call wrapper cost.
 
-``numpy.linalg.cholesky`` and ``numpy.linalg.solve`` spend most of their time on a 7 x 7 matrix in the
-Python wrapper around the LAPACK gufunc (type checks, an error-state context). The barycenter calls them on
-inputs it has already checked, so it calls the same gufuncs directly: the results are numpy's, bit for bit.
+``numpy.linalg.cholesky``, ``solve`` and ``eigh`` spend most of their time on a 7 x 7 matrix in the Python
+wrapper around the LAPACK gufunc (type checks, an error-state context). The barycenter calls them on inputs
+it has already checked, so it calls the same gufuncs directly: the results are numpy's, bit for bit.
 Where the private gufunc module is missing (another numpy), the public functions are used instead.
 
 - :func:`cholesky`: lower factor ``L`` with ``L L^T = A`` (a stack ``(..., m, m)`` too); ``A`` must be
   positive definite (:func:`positive_definite` tells), otherwise the result is NaN.
 - :func:`solve`: ``x = A^-1 b`` for one right-hand side ``b`` (LU with partial pivoting, as numpy's).
+- :func:`eigh`: eigenvalues (ascending) and eigenvectors of a symmetric (stack of) matrix, from its lower
+  triangle.
 - :func:`positive_definite`: whether every matrix of a stack admits a Cholesky factor (no exception).
 """
 
@@ -24,9 +26,11 @@ try:  # the gufuncs behind numpy.linalg.cholesky / numpy.linalg.solve (numpy >= 
 
     cholesky = _umath_linalg.cholesky_lo
     solve = _umath_linalg.solve1
+    eigh = _umath_linalg.eigh_lo
 except (ImportError, AttributeError):  # pragma: no cover - another numpy layout
     cholesky = np.linalg.cholesky
     solve = np.linalg.solve
+    eigh = np.linalg.eigh
 
 
 @njit
