@@ -7,9 +7,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from rmp.centroids.lapack import cholesky, eigh, positive_definite
+from rmp.centroids.lapack import cholesky_factor, eigh
 from rmp.errors import InvalidGain, NonFiniteError, ShapeError
-from rmp.kernels.checks import finite
 from rmp.kernels.jit import njit
 
 #: Relative tolerance on ``|M - M^T|`` (metrics are symmetrized after the check) and on negative eigenvalues.
@@ -56,13 +55,12 @@ def _metric_factors(M: np.ndarray) -> np.ndarray:
 
     One batched Cholesky when every metric is definite; otherwise one batched eigendecomposition,
     ``R = diag(sqrt(max(lambda, 0))) V^T``, after checking that no eigenvalue is significantly negative.
-    Definiteness is tested first (:func:`~rmp.centroids.lapack.positive_definite`), so a semi-definite
-    metric (common: a leaf that is off) costs no exception.
+    Definiteness is tested first (:func:`~rmp.centroids.lapack.cholesky_factor`), so a clearly definite or
+    indefinite stack costs no exception.
     """
-    if positive_definite(M):
-        L = cholesky(M)
-        if finite(L):
-            return L.transpose(0, 2, 1)
+    L = cholesky_factor(M)
+    if L is not None:
+        return L.transpose(0, 2, 1)
     lam, V = eigh(M)
     Rt = np.empty_like(M)  # R transposed: R keeps the memory layout of V^T (the products downstream see it)
     i = _eigen_factors(lam, V, Rt)

@@ -5,12 +5,13 @@ wrapper around the LAPACK gufunc (type checks, an error-state context). The bary
 it has already checked, so it calls the same gufuncs directly: the results are numpy's, bit for bit.
 Where the private gufunc module is missing (another numpy), the public functions are used instead.
 
-- :func:`cholesky`: lower factor ``L`` with ``L L^T = A`` (a stack ``(..., m, m)`` too); ``A`` must be
-  positive definite (:func:`positive_definite` tells), otherwise the result is NaN.
+- :func:`cholesky_factor`: numpy's lower factor ``L`` with ``L L^T = A`` (a stack ``(..., m, m)`` too), or
+  ``None`` where numpy's would raise; :func:`definiteness` decides beforehand, without an exception, and
+  leaves the matrices too close to call to ``numpy.linalg.cholesky`` itself;
+- :func:`cholesky`: the bare gufunc (NaN, with a floating-point warning, when ``A`` is not definite).
 - :func:`solve`: ``x = A^-1 b`` for one right-hand side ``b`` (LU with partial pivoting, as numpy's).
 - :func:`eigh`: eigenvalues (ascending) and eigenvectors of a symmetric (stack of) matrix, from its lower
   triangle.
-- :func:`positive_definite`: whether every matrix of a stack admits a Cholesky factor (no exception).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import math
 
 import numpy as np
 
+from rmp.kernels.checks import finite
 from rmp.kernels.jit import njit
 
 try:  # the gufuncs behind numpy.linalg.cholesky / numpy.linalg.solve (numpy >= 1.26)
@@ -33,25 +35,56 @@ except (ImportError, AttributeError):  # pragma: no cover - another numpy layout
     eigh = np.linalg.eigh
 
 
-@njit
-def positive_definite(M: np.ndarray) -> bool:
-    """Whether the unblocked Cholesky factorization of every matrix of the stack ``M`` ``(L, m, m)`` succeeds.
+#: A pivot within this fraction of its diagonal entry (either sign) is too close to call: implementations of
+#: the factorization differ there in round-off, so numpy's own (public) Cholesky decides.
+PIVOT_MARGIN = 1e-6
 
-    The test LAPACK's ``potrf`` makes (every pivot ``> 0`` and not NaN), on the lower triangle.
+
+@njit
+def definiteness(M: np.ndarray) -> int:
+    """Whether numpy's Cholesky of each matrix of the stack ``M`` ``(L, m, m)`` succeeds: 1, -1 or 0 (unsure).
+
+    An unblocked Cholesky on the lower triangle: 1 when every pivot exceeds ``PIVOT_MARGIN`` times its
+    diagonal entry (LAPACK's pivots agree with these to far less than that margin), -1 when one is below
+    minus that (LAPACK fails too), 0 otherwise (a semi-definite or nearly singular matrix, or NaN).
     """
     count, m = M.shape[0], M.shape[1]
     L = np.empty((m, m))
+    status = 1
     for i in range(count):
         for j in range(m):
             d = M[i, j, j]
             for k in range(j):
                 d -= L[j, k] * L[j, k]
-            if not d > 0.0:
-                return False
+            margin = PIVOT_MARGIN * abs(M[i, j, j])
+            if not d > margin:
+                if d < -margin:
+                    return -1
+                status = 0
+                break
             L[j, j] = math.sqrt(d)
             for r in range(j + 1, m):
                 s = M[i, r, j]
                 for k in range(j):
                     s -= L[r, k] * L[j, k]
                 L[r, j] = s / L[j, j]
-    return True
+    return status
+
+
+def cholesky_factor(M: np.ndarray) -> np.ndarray | None:
+    """Numpy's lower Cholesky factor of the stack (or matrix) ``M``, or ``None`` where numpy's would raise.
+
+    The direct call when :func:`definiteness` is sure, ``numpy.linalg.cholesky`` itself when it is not:
+    the same factor, or the same failure, as ``numpy.linalg.cholesky``, and never a floating-point warning.
+    """
+    status = definiteness(M if M.ndim == 3 else M.reshape(1, *M.shape))
+    if status < 0:
+        return None
+    if status > 0:
+        L = cholesky(M)
+        if finite(L):
+            return L
+    try:
+        return np.linalg.cholesky(M)
+    except np.linalg.LinAlgError:
+        return None

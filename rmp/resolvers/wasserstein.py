@@ -8,10 +8,9 @@ import math
 import numpy as np
 
 from rmp.algebra import regularized_solve
-from rmp.centroids.lapack import cholesky, positive_definite, solve
+from rmp.centroids.lapack import cholesky_factor, solve
 from rmp.centroids.wasserstein import BarycenterInfo, barycenter_trusted
 from rmp.errors import InvalidGain, NonFiniteError, SingularError
-from rmp.kernels.checks import finite
 from rmp.resolvers.base import Problem
 
 OUTPUTS = ("mode", "sample", "mean")
@@ -141,8 +140,8 @@ class Wasserstein:
         A_D = 0.5 * (A_D + A_D.T)
         A_D.reshape(n * n)[:: n + 1] += self.ridge  # the diagonal (A_D is a fresh contiguous array)
         # numpy's LAPACK calls without the wrapper's checks (rmp.centroids.lapack)
-        L = cholesky(A_D) if positive_definite(A_D.reshape(1, n, n)) else None
-        if L is None or not finite(L):
+        L = cholesky_factor(A_D)
+        if L is None:
             raise SingularError("the deterministic leaves' metric is singular; add a Damping leaf")
         y_D = solve(L.T, solve(L, f_D))
         samples.append(y_D[None])

@@ -1,11 +1,13 @@
 """The barycenter's direct LAPACK calls give numpy's results bit for bit; the definiteness probe agrees."""
 
+import warnings
+
 import numpy as np
 import pytest
 
 import rmp
 from rmp.centroids.inputs import _metric_factors
-from rmp.centroids.lapack import cholesky, eigh, positive_definite, solve
+from rmp.centroids.lapack import cholesky, cholesky_factor, definiteness, eigh, solve
 from rmp.errors import InvalidGain, SingularError
 from rmp.resolvers.base import Problem
 from rmp.resolvers.wasserstein import _mean
@@ -46,22 +48,36 @@ def test_direct_calls_are_numpys(m):
 
 
 def test_definiteness_probe_agrees_with_numpy():
-    """On finite symmetric matrices (the inputs are checked finite before any factorization)."""
+    """Where the probe is sure it is right, and the factor is numpy's, or ``None`` exactly where numpy raises.
+
+    On finite symmetric matrices (the inputs are checked finite before any factorization); the rank-one
+    metrics are the borderline case whose last pivot is round-off, where implementations disagree.
+    """
     rng = np.random.default_rng(0)
     cases = [np.zeros((3, 3)), np.diag([1.0, 0.0, 2.0]), np.diag([1.0, -1e-9, 2.0]), -np.eye(3)]
-    cases += [spd(rng, 3) for _ in range(20)] + [
-        spd(rng, 3, rank=1) + np.diag([0, 0, -1.0]) for _ in range(5)
-    ]
+    cases += [spd(rng, 3) for _ in range(20)]
+    cases += [3.0 * spd(rng, 3, rank=1) for _ in range(20)]
+    cases += [spd(rng, 3, rank=1) + np.diag([0, 0, -1.0]) for _ in range(5)]
     cases += [np.array([[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 1.0]])]  # indefinite, positive diagonal
+    sure = {1: 0, -1: 0, 0: 0}
     for M in cases:
         try:
-            np.linalg.cholesky(M)
-            expected = True
+            reference = np.linalg.cholesky(M)
         except np.linalg.LinAlgError:
-            expected = False
-        assert positive_definite(M[None]) == expected, M
-    stack = np.stack([spd(rng, 3), np.diag([1.0, 0.0, 1.0])])
-    assert not positive_definite(stack) and positive_definite(stack[:1])
+            reference = None
+        status = definiteness(M[None])
+        sure[status] += 1
+        if status:
+            assert (status > 0) == (reference is not None), M
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # never a floating-point warning
+            factor = cholesky_factor(M)
+        assert (factor is None) == (reference is None)
+        if factor is not None:
+            assert same_bits(factor, reference)
+    assert sure[1] >= 20 and sure[-1] >= 3 and sure[0] >= 20  # every branch was taken
+    stack = np.stack([spd(rng, 3), -np.eye(3)])
+    assert definiteness(stack) == -1 and definiteness(stack[:1]) == 1 and cholesky_factor(stack) is None
 
 
 def test_metric_factors_match_numpy_in_value_and_layout():
