@@ -7,7 +7,7 @@ at :data:`SWEEP_SAMPLES` evenly spaced points from one end to the other, ends in
 target (:data:`TARGET_CLEARANCE_M`) and of the robot's control spheres at its start configuration
 (:data:`START_CLEARANCE_M`), and above the floor; after 20 rejected directions the obstacle stays static.
 Like every length of the generator, the amplitude and both clearances are multiplied by
-:func:`scenarios.suite.workspace_scale` (1 for arms of 0.75 m reach or more); the speed is not. The draws
+:func:`scenarios.generators.workspace_scale` (1 for arms of 0.75 m reach or more); the speed is not. The draws
 come from their own generator (seeded by the scenario's key), so the static part of a suite is the same
 with and without motion.
 """
@@ -33,7 +33,8 @@ def _primitive(spec: dict, center: np.ndarray):
 
 def add_motion(obstacles: list[dict], target, robot: str, max_speed_mps: float, key) -> list[dict]:
     """Return copies of the sphere/box ``obstacles`` specs with a sweeping ``motion`` (module docstring)."""
-    from scenarios.suite import _robot_geometry, start_clearance, workspace_scale
+    from scenarios.generators import robot_geometry as _robot_geometry
+    from scenarios.generators import start_clearance, workspace_scale
 
     rng = np.random.default_rng([*key, 0x4D0])
     start = _robot_geometry(robot)[0]
