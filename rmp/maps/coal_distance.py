@@ -43,16 +43,7 @@ class GeometryPairDistance:
         cutoff: float = np.inf,
         tolerance: float = 1e-9,
     ):
-        self.geometry_model = geometry_model.copy()
-        self.geometry_model.removeAllCollisionPairs()
-        names = [g.name for g in self.geometry_model.geometryObjects]
-        for a, b in pairs:
-            for name in (a, b):
-                if name not in names:
-                    raise InvalidGain(f"unknown geometry {name!r}; valid geometries: {', '.join(names)}")
-            self.geometry_model.addCollisionPair(
-                pin.CollisionPair(self.geometry_model.getGeometryId(a), self.geometry_model.getGeometryId(b))
-            )
+        self.geometry_model = pair_model(geometry_model, pairs)
         self.pair_names = tuple(pairs)
         self.cutoff = float(cutoff)
         self.tolerance = float(tolerance)
@@ -112,3 +103,19 @@ def pair_state(
     xd = np.einsum("ai,ai->a", n, p_dot[A:] - p_dot[:A])
     c = np.einsum("ai,ai->a", n, jdv[A:] - jdv[:A])
     return TaskState(x[:, None], xd[:, None], J_x[:, None, :], c[:, None])
+
+
+def pair_model(geometry_model: pin.GeometryModel, pairs: Sequence[tuple[str, str]]) -> pin.GeometryModel:
+    """Return a copy of ``geometry_model`` whose collision pairs are exactly ``pairs`` (geometry names).
+
+    Raises :class:`~rmp.errors.InvalidGain` for an unknown name, listing the valid ones.
+    """
+    model = geometry_model.copy()
+    model.removeAllCollisionPairs()
+    names = [g.name for g in model.geometryObjects]
+    for a, b in pairs:
+        for name in (a, b):
+            if name not in names:
+                raise InvalidGain(f"unknown geometry {name!r}; valid geometries: {', '.join(names)}")
+        model.addCollisionPair(pin.CollisionPair(model.getGeometryId(a), model.getGeometryId(b)))
+    return model

@@ -27,7 +27,7 @@ from rmp.kernels.jit import inline, njit
 from rmp.kinematics import Kinematics
 from rmp.maps.base import TaskState, empty_state
 from rmp.maps.capsule_bounds import bounding_capsule
-from rmp.maps.coal_distance import pair_state
+from rmp.maps.coal_distance import pair_model, pair_state
 
 BROAD_MARGIN_M = 1e-6
 """Pairs whose capsule bound is within this distance [m] over the cutoff also go to coal (round-off)."""
@@ -59,16 +59,7 @@ class CulledPairDistance:
         self.cutoff = float(cutoff)
         if not math.isfinite(self.cutoff):
             raise InvalidGain(f"cutoff must be a finite distance [m], got {cutoff}")
-        self.geometry_model = geometry_model.copy()
-        self.geometry_model.removeAllCollisionPairs()
-        names = [g.name for g in self.geometry_model.geometryObjects]
-        for a, b in pairs:
-            for name in (a, b):
-                if name not in names:
-                    raise InvalidGain(f"unknown geometry {name!r}; valid geometries: {', '.join(names)}")
-            self.geometry_model.addCollisionPair(
-                pin.CollisionPair(self.geometry_model.getGeometryId(a), self.geometry_model.getGeometryId(b))
-            )
+        self.geometry_model = pair_model(geometry_model, pairs)
         self.pair_names = tuple(pairs)
         self.tolerance = float(tolerance)
         self.pairs = np.zeros(0, dtype=int)
