@@ -24,9 +24,11 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 
-from scenarios.generators import (
+from scenarios.generators import (  # noqa: F401 (REFERENCE_REACH_M, horizontal_reach: re-exported)
     GENERATORS,
+    REFERENCE_REACH_M,
     generator,
+    horizontal_reach,
     start_clearance,
     workspace_scale,
 )
