@@ -47,7 +47,22 @@ def test_ray_and_local_give_identical_rows(cluster, tmp_path):
     local = _sweep(jobs, LocalExecutor(2), tmp_path / "local.parquet")
     remote = _sweep(jobs, RayExecutor(), tmp_path / "ray.parquet")
     assert len(local) == 3 and {r["robot"] for r in local} == {"panda", "ur5"}
-    assert remote == local
+    assert_same_rows(remote, local)
+
+
+def assert_same_rows(rows: list[dict], expected: list[dict]) -> None:
+    """Every column but the floats identical, the floats equal to round-off.
+
+    Since self-collision runs coal only on the pairs its capsule bounds cannot rule out, a run's last digits
+    depend on what its process ran before (about 1e-12 m in the true clearance), so a Ray worker and a pool
+    process may differ there.
+    """
+    floats = [{k: v for k, v in r.items() if isinstance(v, float)} for r in rows]
+    expected_floats = [{k: v for k, v in r.items() if isinstance(v, float)} for r in expected]
+    assert [{k: v for k, v in r.items() if k not in f} for r, f in zip(rows, floats, strict=True)] == [
+        {k: v for k, v in r.items() if k not in f} for r, f in zip(expected, expected_floats, strict=True)
+    ]
+    assert floats == [pytest.approx(f, rel=1e-9, abs=1e-12) for f in expected_floats]
 
 
 def _die_once(marks: str, job):
@@ -65,7 +80,7 @@ def test_a_task_whose_worker_dies_is_retried(cluster, tmp_path):
     marks.mkdir()
     retried = _sweep(jobs, RayExecutor(), tmp_path / "ray.parquet", functools.partial(_die_once, str(marks)))
     assert sorted(p.name for p in marks.iterdir()) == sorted(j.run_id for j in jobs)  # it died once
-    assert retried == _sweep(jobs, LocalExecutor(1), tmp_path / "local.parquet")
+    assert_same_rows(retried, _sweep(jobs, LocalExecutor(1), tmp_path / "local.parquet"))
 
 
 def test_bench_suite_and_tune_run_on_ray(cluster, tmp_path, capsys):
