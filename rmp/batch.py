@@ -24,6 +24,7 @@ from rmp.fused import fusible_kinds
 from rmp.kernels import fused as kernel
 from rmp.kernels import solve
 from rmp.kernels.checks import finite2
+from rmp.resolvers.braking import braking_leaves
 from rmp.resolvers.constrained import Constrained, _bounds
 from rmp.resolvers.deterministic import Deterministic
 
@@ -71,6 +72,10 @@ def step_batch(flow, Q, V) -> np.ndarray:
     B = Q.shape[0]
     qdd = np.empty((B, nv))
     if B == 0:
+        return qdd
+    if isinstance(resolver, Constrained) and resolver.brake_mps2 is not None and braking_leaves(flow.leaves):
+        for b in range(B):  # the braking rows need each state's clearance terms: one step per state
+            qdd[b] = flow.step(Q[b], V[b])
         return qdd
     if isinstance(resolver, Deterministic):
         settings = (resolver.metric_scale, resolver.ridge, resolver.max_accel)

@@ -119,24 +119,37 @@ class Setup:
                 self.orientation_leaf.set_target(axis=goal.axis)
 
 
+#: deceleration budget [m/s^2] of the constrained resolver's braking rows (:mod:`rmp.resolvers.braking`)
+BRAKE_MPS2 = 10.0
+
 #: a run of dropped ticks at least this likely is covered by the constrained resolver's look-ahead
 HELD_TICKS_PROBABILITY = 1e-6
 
 
 def constrained_defaults(scenario: Scenario) -> dict:
-    """Defaults of the ``constrained`` resolver for ``scenario``: ``dt`` [s] and ``margin`` [rad].
+    """Defaults of the ``constrained`` resolver for ``scenario``: look-ahead, margins and braking budget.
 
     - ``dt = control_dt_s (1 + h)``: the bounds hold if the command is applied for ``1 + h`` periods, so a
       drive that holds the last command over ``h`` dropped ticks keeps the limits; ``h`` is the longest run
       of dropped ticks whose probability ``drop^h`` is at least :data:`HELD_TICKS_PROBABILITY` (0 without
       drops; 6 at ``drop = 0.1``).
-    - ``margin = 3 noise_rad``: room for the noise of the measured positions.
+    - ``margin = 3 noise_rad`` and ``velocity_margin = 3 noise_radps``: room for the noise of the measured
+      positions and velocities.
+    - ``brake_mps2 =`` :data:`BRAKE_MPS2`: every approaching obstacle clearance stays able to stop before
+      contact at that deceleration, so an arm that comes in fast is not clipped into the obstacle by its
+      acceleration limits.
     """
     faults = scenario.faults
     held = 0
     if faults.drop > 0.0:
         held = max(int(np.floor(np.log(HELD_TICKS_PROBABILITY) / np.log(faults.drop))), 0)
-    return {"dt": scenario.control_dt_s * (1 + held), "margin": 3.0 * faults.noise_rad}
+    dt = scenario.control_dt_s * (1 + held)
+    return {
+        "dt": dt,
+        "margin": 3.0 * faults.noise_rad,
+        "velocity_margin": 3.0 * faults.noise_radps,
+        "brake_mps2": BRAKE_MPS2,
+    }
 
 
 def make_resolver(name: str, params: dict, seed: int | None):

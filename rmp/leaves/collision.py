@@ -97,6 +97,8 @@ class CollisionAvoidance(DistancePolicy):
     """
 
     name = "collision_rmp"
+    #: its task values are clearances [m]: the constrained resolver may keep their approach brakeable
+    braking = True
     search_space = {
         "repulsion_gain": (200.0, 3200.0),
         "damping_gain": (12.0, 200.0),

@@ -16,11 +16,17 @@ from scenarios.suite import generate
 
 def test_constrained_defaults_follow_the_period_and_the_faults():
     scenario = generate("reach-avoid", 1, seed=0)[0]
-    assert constrained_defaults(scenario) == {"dt": scenario.control_dt_s, "margin": 0.0}
+    assert constrained_defaults(scenario) == {
+        "dt": scenario.control_dt_s,
+        "margin": 0.0,
+        "velocity_margin": 0.0,
+        "brake_mps2": 10.0,
+    }
     faulty = with_conditions([scenario], faults=parse_faults("default"))[0]
     defaults = constrained_defaults(faulty)
     assert defaults["dt"] == pytest.approx(7 * scenario.control_dt_s)  # 0.1^6 = 1e-6: six held ticks
     assert defaults["margin"] == pytest.approx(0.006)
+    assert defaults["velocity_margin"] == pytest.approx(3.0 * faulty.faults.noise_radps)
     slow = scenario.model_copy(update={"control_dt_s": 0.002, "physics_dt_s": 0.001})
     assert constrained_defaults(slow)["dt"] == 0.002
     solver = build_flow(with_conditions([scenario], faults=Faults(drop=0.5))[0], resolver="constrained")
@@ -41,6 +47,14 @@ def test_the_margin_keeps_the_bounds_inside_the_limits(name):
     assert np.all(kept.bounds(q, v)[1] <= 0.0)  # already inside the margin: may only move away
     with pytest.raises(rmp.errors.InvalidGain, match="margin"):
         rmp.Constrained(margin=-1.0)
+    slow = rmp.Constrained(dt=0.001, velocity_margin=0.01)
+    slow.bind(robot)
+    fast = robot.v_max - 0.005  # 5 mrad/s under every speed limit, in the middle of the range
+    middle = 0.5 * (robot.q_min + robot.q_max)
+    assert np.all(plain.bounds(middle, fast)[1] > 0.0)
+    assert np.all(slow.bounds(middle, fast)[1] < 0.0)  # already over the kept speed: must slow down
+    with pytest.raises(rmp.errors.InvalidGain, match="velocity_margin"):
+        rmp.Constrained(velocity_margin=float("nan"))
 
 
 def _suite_run(robot: str, index: int):
