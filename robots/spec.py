@@ -69,7 +69,7 @@ SPECS: dict[str, RobotSpec] = {
             urdf="ur_description/urdf/ur3_robot.urdf",
             srdf="ur_description/srdf/ur3_gripper.srdf",
             ee_frame="tool0",
-            home=(0.0, -1.2, 1.2, -1.5708, -1.5708, 0.0),
+            home=(-0.2825, -1.2, 1.2, -1.5708, -1.5708, 0.0),
             accel_limit=(8.0, 8.0, 8.0, 12.0, 12.0, 12.0),
             description="Universal Robots UR3, 6 joints",
         ),
