@@ -192,7 +192,7 @@ def registered_models(entry: RobotSpec) -> tuple[pin.Model, pin.GeometryModel, p
         RobotDataMissing: if example-robot-data is not installed.
 
     """
-    model, collision, visual = build_models(robot_file(entry.urdf), share_dir())
+    model, collision, visual = build_models(robot_file(entry.urdf), share_dir(), entry.mount_yaw)
     if entry.locked:
         q_ref = pin.neutral(model)
         lock_ids = []
@@ -208,9 +208,14 @@ def registered_models(entry: RobotSpec) -> tuple[pin.Model, pin.GeometryModel, p
     return model, collision, visual
 
 
-def build_models(urdf, package_dir) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:
-    """Build the kinematic, collision and visual models of ``urdf``, continuous joints made revolute."""
-    text = bounded_urdf_text(urdf)
+def build_models(
+    urdf, package_dir, mount_yaw: float = 0.0
+) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:
+    """Build the kinematic, collision and visual models of ``urdf``, continuous joints made revolute.
+
+    ``mount_yaw`` [rad] turns the arm about the world ``z`` axis (:func:`robots.urdf_edit.mount`).
+    """
+    text = bounded_urdf_text(urdf, mount_yaw)
     model = pin.buildModelFromXML(text)
     geometry = [
         pin.buildGeomFromUrdfString(model, text, kind, package_dirs=[str(package_dir)])

@@ -126,7 +126,10 @@ def build_spec(
 def urdf_text(robot: Robot) -> str:
     """Return the robot's URDF, ready for MuJoCo: absolute mesh paths, no visuals, static links kept."""
     registered = robot.source in SPECS  # a URDF path keeps its continuous joints (robots.from_urdf)
-    root = bounded_urdf(robot.urdf_path) if registered else ElementTree.parse(robot.urdf_path).getroot()
+    if registered:
+        root = bounded_urdf(robot.urdf_path, SPECS[robot.source].mount_yaw)
+    else:
+        root = ElementTree.parse(robot.urdf_path).getroot()
     for link in root.findall("link"):
         for visual in link.findall("visual"):
             link.remove(visual)

@@ -18,6 +18,9 @@ class RobotSpec:
         home: home configuration of the unlocked joints [rad].
         locked: joints removed from the model, with the value they are locked at [rad or m].
         accel_limit: joint acceleration limits [rad/s^2] (URDFs carry none).
+        mount_yaw: rotation [rad] about the world ``z`` axis of the arm's base, for an arm whose URDF faces
+            another way than ``+x`` at the middle of its base joint's range
+            (:func:`robots.urdf_edit.mount`).
         description: one line for listings.
 
     """
@@ -30,6 +33,7 @@ class RobotSpec:
     accel_limit: tuple[float, ...]
     locked: dict[str, float] = field(default_factory=dict)
     description: str = ""
+    mount_yaw: float = 0.0
 
 
 SPECS: dict[str, RobotSpec] = {
@@ -69,6 +73,7 @@ SPECS: dict[str, RobotSpec] = {
             urdf="ur_description/urdf/ur3_robot.urdf",
             srdf="ur_description/srdf/ur3_gripper.srdf",
             ee_frame="tool0",
+            # shoulder pan turned against the shoulder and wrist offsets: the tool sits on the +x axis
             home=(-0.2825, -1.2, 1.2, -1.5708, -1.5708, 0.0),
             accel_limit=(8.0, 8.0, 8.0, 12.0, 12.0, 12.0),
             description="Universal Robots UR3, 6 joints",
@@ -106,7 +111,10 @@ SPECS: dict[str, RobotSpec] = {
             urdf="so_arm_description/urdf/so100.urdf",
             srdf="robots/data/so100.srdf",
             ee_frame="jaw",
-            home=(1.5708, 1.2, -1.2, -0.3, 0.0),
+            # The URDF faces -y at shoulder_pan = 0, the middle of its +-2 rad range: mounted a quarter turn,
+            # it faces +x like the other arms, and the home pan of 0 leaves 2 rad either way.
+            home=(0.0, 1.2, -1.2, -0.3, 0.0),
+            mount_yaw=1.5707963267948966,
             accel_limit=(10.0, 10.0, 10.0, 10.0, 10.0),
             locked={"gripper_joint": 0.0},
             description="SO-ARM100 (LeRobot), 5 joints (gripper locked closed)",

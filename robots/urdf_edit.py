@@ -8,6 +8,12 @@ simulators have the same coordinates, and the joint limit leaves have a range to
 A joint that has the name of a link (the SO-ARM100's ``gripper``) makes Pinocchio's frame look-ups by name
 ambiguous (reducing the model to lock it fails); such a joint is renamed ``{name}_joint`` everywhere in the
 file (joints, mimic and transmission references).
+
+An arm whose URDF faces another way than the others at the middle of its base joint's range (the SO-ARM100
+faces ``-y``) is mounted turned about the world ``z`` axis: :func:`mount` adds a link ``MOUNT_LINK`` as the
+new root, holding the old root by a fixed joint whose origin is that yaw. The arm's links, their frames and
+their geometry are unchanged; only where the base stands in the world changes, for Pinocchio and MuJoCo
+alike.
 """
 
 from __future__ import annotations
@@ -18,16 +24,21 @@ from xml.etree import ElementTree
 
 CONTINUOUS_LIMIT = 2.0 * math.pi
 """Position limit [rad] given to a continuous joint (both ways)."""
+MOUNT_LINK = "mount"
+"""Name of the root link that :func:`mount` adds (held by the fixed joint ``mount_joint``)."""
 
 
-def bounded_urdf(path: str | Path) -> ElementTree.Element:
+def bounded_urdf(path: str | Path, mount_yaw: float = 0.0) -> ElementTree.Element:
     """Parse the URDF ``path`` and return its root with every continuous joint made revolute.
 
     The joint keeps its velocity and effort limits; ``lower``/``upper`` become ``-/+``
-    :data:`CONTINUOUS_LIMIT`.
+    :data:`CONTINUOUS_LIMIT`. A nonzero ``mount_yaw`` [rad] turns the arm about the world ``z`` axis
+    (:func:`mount`).
     """
     root = ElementTree.parse(path).getroot()
     rename_clashing_joints(root)
+    if mount_yaw != 0.0:
+        mount(root, mount_yaw)
     for joint in root.iter("joint"):
         if joint.get("type") != "continuous":
             continue
@@ -40,9 +51,32 @@ def bounded_urdf(path: str | Path) -> ElementTree.Element:
     return root
 
 
-def bounded_urdf_text(path: str | Path) -> str:
+def bounded_urdf_text(path: str | Path, mount_yaw: float = 0.0) -> str:
     """Return :func:`bounded_urdf` as a string."""
-    return ElementTree.tostring(bounded_urdf(path), encoding="unicode")
+    return ElementTree.tostring(bounded_urdf(path, mount_yaw), encoding="unicode")
+
+
+def mount(root: ElementTree.Element, yaw: float) -> str:
+    """Put the robot of URDF ``root`` on a new root link turned by ``yaw`` [rad] about ``z``; return its old root.
+
+    The new link :data:`MOUNT_LINK` (no geometry, no inertia) becomes the root; a fixed joint ``mount_joint``
+    with origin ``rpy = (0, 0, yaw)`` holds the old root link.
+
+    Raises:
+        ValueError: the file has no single root link, or already has a link named :data:`MOUNT_LINK`.
+
+    """
+    links = [link.get("name") for link in root.findall("link")]
+    children = {child.get("link") for child in root.iter("child")}
+    roots = [name for name in links if name not in children]
+    if len(roots) != 1 or MOUNT_LINK in links:
+        raise ValueError(f"cannot mount a URDF with root links {roots} (links: {links})")
+    ElementTree.SubElement(root, "link", {"name": MOUNT_LINK})
+    joint = ElementTree.SubElement(root, "joint", {"name": f"{MOUNT_LINK}_joint", "type": "fixed"})
+    ElementTree.SubElement(joint, "origin", {"xyz": "0 0 0", "rpy": f"0 0 {yaw!r}"})
+    ElementTree.SubElement(joint, "parent", {"link": MOUNT_LINK})
+    ElementTree.SubElement(joint, "child", {"link": roots[0]})
+    return roots[0]
 
 
 def rename_clashing_joints(root: ElementTree.Element) -> dict[str, str]:
