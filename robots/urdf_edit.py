@@ -57,7 +57,7 @@ def bounded_urdf_text(path: str | Path, mount_yaw: float = 0.0) -> str:
 
 
 def mount(root: ElementTree.Element, yaw: float) -> str:
-    """Put the robot of URDF ``root`` on a new root link turned by ``yaw`` [rad] about ``z``; return its old root.
+    """Stand the robot of ``root`` on a new root link turned ``yaw`` [rad] about ``z``; return the old root.
 
     The new link :data:`MOUNT_LINK` (no geometry, no inertia) becomes the root; a fixed joint ``mount_joint``
     with origin ``rpy = (0, 0, yaw)`` holds the old root link.

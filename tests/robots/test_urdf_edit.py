@@ -2,7 +2,9 @@
 
 from xml.etree import ElementTree
 
+import numpy as np
 import pinocchio as pin
+import pytest
 
 from robots.urdf_edit import CONTINUOUS_LIMIT, bounded_urdf, bounded_urdf_text
 
@@ -38,3 +40,29 @@ def test_joint_named_like_a_link_is_renamed_everywhere(tmp_path):
         "spin",
         "hand_joint",
     ]
+
+
+def test_mount_turns_the_arm_about_z_and_keeps_its_links(tmp_path):
+    path = tmp_path / "two.urdf"
+    path.write_text(URDF)
+    plain = pin.buildModelFromXML(bounded_urdf_text(path))
+    turned = pin.buildModelFromXML(bounded_urdf_text(path, mount_yaw=0.5 * np.pi))
+    assert turned.nq == plain.nq and list(turned.names) == list(plain.names)
+    q = np.array([0.3, 0.7])
+    poses = []
+    for model in (plain, turned):
+        data = model.createData()
+        pin.framesForwardKinematics(model, data, q)
+        poses.append(data.oMf[model.getFrameId("hand")])
+    quarter = pin.utils.rotate("z", 0.5 * np.pi)
+    point = np.array([0.1, 0.0, 0.2])  # a point on the hand, off the z axis: a turn moves it
+    assert np.hypot(*poses[0].act(point)[:2]) > 0.05
+    np.testing.assert_allclose(poses[1].act(point), quarter @ poses[0].act(point), atol=1e-12)
+    np.testing.assert_allclose(poses[1].rotation, quarter @ poses[0].rotation, atol=1e-12)
+
+
+def test_mount_needs_a_single_root(tmp_path):
+    path = tmp_path / "two.urdf"
+    path.write_text(URDF.replace('<link name="base"/>', '<link name="base"/><link name="loose"/>'))
+    with pytest.raises(ValueError, match="root links"):
+        bounded_urdf(path, mount_yaw=1.0)

@@ -29,15 +29,6 @@ def suite_rows():
     }
 
 
-#: Arms that miss 95 % on seed 0: the deterministic flow settles in a local minimum (UR3 draws 0 and 19,
-#: short of targets behind clustered obstacles; SO-ARM100 draws 4 and 16, against its joint limits). Known
-#: gaps, kept as strict expected failures so that a fix shows up as a pass to promote.
-BELOW_GOAL = {
-    "ur3": ["reach-avoid-0-0", "reach-avoid-0-19"],
-    "so100": ["reach-avoid-0-4", "reach-avoid-0-16"],
-}
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ALL_ROBOTS)
 def test_reach_avoid_is_collision_free_on_every_arm(suite_rows, name):
@@ -48,15 +39,7 @@ def test_reach_avoid_is_collision_free_on_every_arm(suite_rows, name):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    "name",
-    [
-        pytest.param(name, marks=pytest.mark.xfail(strict=True, reason=f"local minima: {BELOW_GOAL[name]}"))
-        if name in BELOW_GOAL
-        else name
-        for name in ALL_ROBOTS
-    ],
-)
+@pytest.mark.parametrize("name", ALL_ROBOTS)
 def test_reach_avoid_succeeds_on_every_arm(suite_rows, name):
     rows = suite_rows[name]
     failed = [row["name"] for row in rows if not row["success"]]
