@@ -57,6 +57,7 @@ from typing import Literal
 import numpy as np
 
 from rmp.errors import InvalidGain, NonFiniteError, RmpError, ShapeError
+from rmp.kernels import reference
 
 Status = Literal["ok", "stale", "invalid", "braking"]
 STATUSES: tuple[str, ...] = ("ok", "stale", "invalid", "braking")
@@ -254,22 +255,16 @@ class Controller:
             self._t = now
             return 0.0
         h = min(max(now - self._t, 0.0), self.max_step_s)
-        self._v += h * self._a
-        self._q += h * self._v
+        reference.integrate(self._q, self._v, self._a, h)
         self._t = now
         return h
 
     def _remember(self, now: float) -> None:
         """Store the reference at ``now`` in the ring of the last ``max_age_s``."""
-        row = self._count % len(self._past_t)
-        if self._count == 0:
-            self._ordered = True
-        elif now < self._past_t[(self._count - 1) % len(self._past_t)]:
-            self._ordered = False  # a clock that went back: _past searches every row
-        self._past_t[row] = now
-        self._past_q[row] = self._q
-        self._past_v[row] = self._v
-        self._count += 1
+        self._count, ordered = reference.remember(
+            now, self._q, self._v, self._past_t, self._past_q, self._past_v, self._count, int(self._ordered)
+        )
+        self._ordered = bool(ordered)  # False after a clock that went back: _past searches every row
 
     def _past(self, t: float) -> int | None:
         """Row of the stored reference at the latest tick not after ``t``, or ``None``.
@@ -277,59 +272,25 @@ class Controller:
         Of rows stored at the same time, the one with the lowest index. While the rows are in time order
         (the clock never went back) the walk goes back from the newest row.
         """
-        size = len(self._past_t)
-        stored = min(self._count, size)
-        times, limit = self._past_t, t + 1e-9 * self.dt
-        if not self._ordered:
-            eligible = np.flatnonzero(times[:stored] <= limit)
-            return int(eligible[np.argmax(times[eligible])]) if eligible.size else None
-        newest = (self._count - 1) % size
-        for back in range(stored):
-            row = (newest - back) % size
-            when = times[row]
-            if when <= limit:
-                best = row
-                for older in range(back + 1, stored):  # the same time stored more than once
-                    other = (newest - older) % size
-                    if times[other] != when:
-                        break
-                    best = min(best, other)
-                return best
-        return None
+        row = reference.past_row(self._past_t, self._count, self._ordered, t + 1e-9 * self.dt)
+        return None if row < 0 else row
 
     def _blend(self, q_m: np.ndarray, v_m: np.ndarray, t: float, h: float) -> None:
-        row = self._past(t)
-        q_then, v_then = (self._q, self._v) if row is None else (self._past_q[row], self._past_v[row])
+        row = reference.past_row(self._past_t, self._count, self._ordered, t + 1e-9 * self.dt)
         if self.blend_s == 0.0:
             beta = 1.0
         else:
             beta = 1.0 - math.exp(-h / self.blend_s) if h > 0.0 else 0.0
         if beta > 0.0:
-            dq, dv = beta * (q_m - q_then), beta * (v_m - v_then)
-            self._q += dq
-            self._v += dv
-            if self._count >= len(self._past_t):
-                self._past_q += dq
-                self._past_v += dv
-            else:
-                self._past_q[: self._count] += dq
-                self._past_v[: self._count] += dv
+            reference.blend(self._q, self._v, q_m, v_m, row, beta, self._past_q, self._past_v, self._count)
 
     def _command(self, a: np.ndarray, now: float, status: Status) -> Command:
         """Store ``a`` as the reference's acceleration and hand out the next tick's (clipped) targets."""
-        self._a = np.array(a, dtype=float)
-        dt = self.dt
-        v_next = self._v + dt * self._a
-        q_next = self._q + dt * v_next
-        command = (
-            Command(  # np.minimum(np.maximum(.)) is np.clip, element for element, at a quarter of the cost
-                q=np.minimum(np.maximum(q_next, self._q_min), self._q_max),
-                v=np.minimum(np.maximum(v_next, self._v_low), self._v_max),
-                qdd=self._a.copy(),
-                status=status,
-                t=now + dt,
-            )
-        )
+        self._a, qdd, q, v = reference.command(
+            self._q, self._v, np.asarray(a, dtype=float), self.dt, self._q_min, self._q_max, self._v_low,
+            self._v_max,
+        )  # fmt: skip
+        command = Command(q=q, v=v, qdd=qdd, status=status, t=now + self.dt)
         self.last = command
         return command
 
