@@ -11,6 +11,8 @@ import numpy as np
 import pinocchio as pin
 
 from rmp.errors import InvalidGain
+from rmp.kernels.jit import njit
+from rmp.kernels.points import point_terms_into
 from rmp.kinematics import Kinematics
 from rmp.maps.base import TaskState, empty_state
 
@@ -92,17 +94,46 @@ def pair_state(
     (over all pairs). Jacobian and curvature as in :class:`GeometryPairDistance`.
     """
     chosen = [results[k] for k in active.tolist()]
-    wa = np.array([r.getNearestPoint1() for r in chosen])
-    wb = np.array([r.getNearestPoint2() for r in chosen])
-    n = np.array([r.normal for r in chosen])
-    joints = np.concatenate([joint_a[active], joint_b[active]])
-    p_dot, J, jdv = kinematics.point_terms(joints, np.concatenate([wa, wb]))
-    A = active.size
-    rel_J = J[A:] - J[:A]
-    J_x = np.einsum("ai,ain->an", n, rel_J)
-    xd = np.einsum("ai,ai->a", n, p_dot[A:] - p_dot[:A])
-    c = np.einsum("ai,ai->a", n, jdv[A:] - jdv[:A])
-    return TaskState(x[:, None], xd[:, None], J_x[:, None, :], c[:, None])
+    witnesses = np.concatenate(
+        [w for r in chosen for w in (r.getNearestPoint1(), r.getNearestPoint2(), r.normal)]
+    )
+    return witness_state(kinematics, witnesses.reshape(-1, 3, 3), active, x, joint_a, joint_b)
+
+
+def witness_state(kinematics: Kinematics, witnesses, active, x, joint_a, joint_b) -> TaskState:
+    """:func:`pair_state` from the witnesses (A, 3, 3): per pair the rows ``w_a, w_b, n``."""
+    terms = pair_terms(
+        kinematics.Jt, kinematics.dJt, kinematics.v, kinematics.supports, joint_a[active], joint_b[active],
+        witnesses, x,
+    )  # fmt: skip
+    return TaskState(*terms)
+
+
+@njit
+def pair_terms(Jt, dJt, v, supports, joints_a, joints_b, witnesses, x):
+    """``(x, x_dot, J, Jdot_v)`` (A, 1), (A, 1), (A, 1, nv), (A, 1) of pairs with ``witnesses`` (A, 3, 3).
+
+    Point terms of both witness points (:func:`rmp.kernels.points.point_terms_into`) projected on the
+    normal, ``n . (b - a)``, each sum in the order ``np.einsum`` takes (the same bits as the numpy form).
+    """
+    A, nv = joints_a.shape[0], Jt.shape[0]
+    X, xd, J, jdv = np.empty((A, 1)), np.empty((A, 1)), np.empty((A, 1, nv)), np.empty((A, 1))
+    Ja, Jb = np.empty((3, nv)), np.empty((3, nv))
+    pa, pb, ca, cb = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    for a in range(A):
+        point_terms_into(Jt, dJt, v, supports[joints_a[a]], witnesses[a, 0], Ja, pa, ca)
+        point_terms_into(Jt, dJt, v, supports[joints_b[a]], witnesses[a, 1], Jb, pb, cb)
+        n = witnesses[a, 2]
+        X[a, 0] = x[a]
+        for k in range(nv):
+            s = 0.0
+            for i in range(3):
+                s += n[i] * (Jb[i, k] - Ja[i, k])
+            J[a, 0, k] = s
+        d0, d1, d2 = n[0] * (pb[0] - pa[0]), n[1] * (pb[1] - pa[1]), n[2] * (pb[2] - pa[2])
+        c0, c1, c2 = n[0] * (cb[0] - ca[0]), n[1] * (cb[1] - ca[1]), n[2] * (cb[2] - ca[2])
+        xd[a, 0], jdv[a, 0] = (d0 + d2) + d1, (c0 + c2) + c1  # the order of einsum's "ai,ai->a"
+    return X, xd, J, jdv
 
 
 def pair_model(geometry_model: pin.GeometryModel, pairs: Sequence[tuple[str, str]]) -> pin.GeometryModel:

@@ -27,7 +27,7 @@ from rmp.kernels.jit import inline, njit
 from rmp.kinematics import Kinematics
 from rmp.maps.base import TaskState, empty_state
 from rmp.maps.capsule_bounds import bounding_capsule
-from rmp.maps.coal_distance import pair_model, pair_state
+from rmp.maps.coal_distance import pair_model, witness_state
 
 BROAD_MARGIN_M = 1e-6
 """Pairs whose capsule bound is within this distance [m] over the cutoff also go to coal (round-off)."""
@@ -127,19 +127,34 @@ class CulledPairDistance:
         pin.updateGeometryPlacements(
             kinematics.model, kinematics.data, self.geometry_model, self.geometry_data
         )
-        results = self.geometry_data.distanceResults
-        distances = np.empty(count)
+        results, model, data, cutoff = (
+            self.geometry_data.distanceResults,
+            self.geometry_model,
+            self.geometry_data,
+            self.cutoff,
+        )
+        distances, witnesses = np.empty(count), []
         for i, k in enumerate(candidates.tolist()):
-            pin.computeDistance(self.geometry_model, self.geometry_data, k)
-            distances[i] = results[k].min_distance
+            pin.computeDistance(model, data, k)
+            result = results[k]
+            distances[i] = distance = result.min_distance
+            if distance < cutoff:  # a task: its witness points and normal
+                witnesses += (result.getNearestPoint1(), result.getNearestPoint2(), result.normal)
         closest = float(distances.min())
         # exact when the closest measured pair is nearer than every bound left unmeasured
         self._min, self._exact = closest, closest < self.cutoff + BROAD_MARGIN_M
-        inside = distances < self.cutoff
+        inside = distances < cutoff
         self.pairs = candidates[inside]
-        if not inside.any():
+        if not witnesses:
             return self._empty
-        return pair_state(kinematics, results, self.pairs, distances[inside], self._joint_a, self._joint_b)
+        return witness_state(
+            kinematics,
+            np.concatenate(witnesses).reshape(-1, 3, 3),
+            self.pairs,
+            distances[inside],
+            self._joint_a,
+            self._joint_b,
+        )
 
     @property
     def min_distance(self) -> float:
