@@ -16,8 +16,9 @@ the same bit for bit:
   :class:`~rmp.leaves.JointVelocityCap`): :func:`~rmp.maps.joints.selected_state`, the leaf's policy,
   :func:`~rmp.kernels.pullback.accumulate_selected`;
 - ``COLLISION`` (:class:`rmp.leaves.CollisionAvoidance` on primitives):
-  :func:`~rmp.maps.sphere_distance.clearances`, :func:`~rmp.leaves.collision.barrier_policy`,
-  :func:`~rmp.kernels.pullback.accumulate`.
+  :func:`~rmp.maps.sphere_distance.clearances` (without the task rows),
+  :func:`~rmp.leaves.collision.barrier_policy`, :func:`~rmp.kernels.pullback.accumulate_spheres` (the map's
+  own ``pullback_into``).
 
 Layout. ``program[e] = (kind, float offset, int offset, output offset)`` into the flat parameter arrays
 ``F`` (float64) and ``I`` (int64); each entry's floats start with its weight. The per-kind layouts are
@@ -36,7 +37,7 @@ import numpy as np
 
 from rmp.kernels.jit import inline, njit
 from rmp.kernels.points import attached_points, chain_kinematics
-from rmp.kernels.pullback import accumulate, accumulate_limits, accumulate_selected
+from rmp.kernels.pullback import accumulate, accumulate_limits, accumulate_selected, accumulate_spheres
 from rmp.kernels.solve import regularized_cholesky_solve
 from rmp.leaves.collision import barrier_policy
 from rmp.leaves.cspace import posture_policy
@@ -142,15 +143,15 @@ def _run_collision(T, Jt, dJt, v, supports, F, I, fo, io, oo, f, A, out, pairs):
     params = F[r : r + ROW * O].reshape(O, ROW)
     velocities = F[r + ROW * O : r + (ROW + 3) * O].reshape(O, 3)
     start = I[io + 2]
-    x, xd, J, jdv, best, flat = clearances(
-        T, joints, offsets, radii, supports, Jt, dJt, v, kinds, params, velocities, cutoff,
-        pairs[start : start + S * O],
-    )  # fmt: skip
+    mine = pairs[start : start + S * O]
+    x, xd, _, jdv, best, flat, normals, centers = clearances(
+        T, joints, offsets, radii, supports, Jt, dJt, v, kinds, params, velocities, cutoff, mine, False
+    )
     out[oo], out[oo + 1], out[oo + 2] = best, flat, x.shape[0]
     if x.shape[0] == 0:
         return
     a, M = barrier_policy(x, xd, p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9])
-    accumulate(J, jdv, a, M, F[fo], f, A)
+    accumulate_spheres(centers, mine[:, 0], normals, jdv, a, M, F[fo], f, A)
 
 
 @njit

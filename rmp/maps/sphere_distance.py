@@ -11,6 +11,7 @@ from rmp.geometry.obstacle_set import ObstacleSet
 from rmp.geometry.primitives import Primitive
 from rmp.kernels.jit import njit
 from rmp.kernels.points import attached_positions, point_terms_into
+from rmp.kernels.pullback import accumulate, accumulate_spheres
 from rmp.kinematics import Kinematics
 from rmp.maps.base import TaskState, edited, empty_state
 from rmp.maps.field_distance import FieldTerms, field_rows, is_field
@@ -84,7 +85,7 @@ class SphereObstacleDistance:
             return empty_state(1, self._nv)
         if self._pair_buffer.shape[0] < size:
             self._pair_buffer = np.zeros((size, 2), dtype=np.int64)
-        x, xd, J, jdv, self.min_distance, self._flat = clearances(
+        x, xd, J, jdv, self.min_distance, self._flat, self._normals, self._centers = clearances(
             kinematics.joint_placements(),
             self._joints,
             self._offsets,
@@ -148,6 +149,19 @@ class SphereObstacleDistance:
         self._count, self._flat, self.min_distance = len(pairs), flat, best
         return TaskState(x, xd, J, jdv)
 
+    def pullback_into(self, task: TaskState, a, M, weight: float, f: np.ndarray, A: np.ndarray) -> None:
+        """Add the pullback of ``task`` (this map's last :meth:`compute`), sphere by sphere.
+
+        :func:`rmp.kernels.pullback.accumulate_spheres` on the tasks' normals and the spheres' centre
+        Jacobians (:func:`rmp.kernels.pullback.accumulate` on the rows when meshes or clouds are mixed in).
+        """
+        if self._has_fields:
+            accumulate(task.J, task.Jdv, a, M, weight, f, A)
+        else:
+            accumulate_spheres(
+                self._centers, self._pair_buffer[:, 0], self._normals, task.Jdv, a, M, weight, f, A
+            )
+
     def fused_result(self, out: np.ndarray, pairs: np.ndarray) -> None:
         """Take the result of a compiled flow step (:mod:`rmp.kernels.fused`).
 
@@ -178,13 +192,17 @@ class SphereObstacleDistance:
 
 
 @njit
-def clearances(T, joints, offsets, radii, supports, Jt, dJt, v, kinds, params, velocities, cutoff, pairs):
+def clearances(
+    T, joints, offsets, radii, supports, Jt, dJt, v, kinds, params, velocities, cutoff, pairs, rows=True
+):
     """The task state of :class:`SphereObstacleDistance`, all pairs in one pass.
 
     Returns:
         ``(x, x_dot, J, Jdot_v)`` of the pairs closer than ``cutoff`` (shapes (A, 1), (A, 1), (A, 1, nv),
-        (A, 1)), the smallest clearance over all pairs and its flat index ``s O + o``. The sphere and obstacle
-        indices of the pairs go to ``pairs[:A]`` (at least (S O, 2)).
+        (A, 1); ``J`` is (0, 1, nv) unless ``rows``), the smallest clearance over all pairs and its flat index
+        ``s O + o``, the unit normals (A, 3) of the tasks and the centre Jacobians (S, 3, nv) of the spheres
+        (written for the spheres with tasks): :func:`rmp.kernels.pullback.accumulate_spheres` takes them.
+        The sphere and obstacle indices of the pairs go to ``pairs[:A]`` (at least (S O, 2)).
 
     """
     S, O, nv = joints.shape[0], kinds.shape[0], Jt.shape[0]  # noqa: E741
@@ -200,11 +218,13 @@ def clearances(T, joints, offsets, radii, supports, Jt, dJt, v, kinds, params, v
             if g < cutoff:
                 count += 1
     x, xd, jdv = np.empty((count, 1)), np.empty((count, 1)), np.empty((count, 1))
-    Jx = np.empty((count, 1, nv))
-    Jc, c_dot, jdv_c = np.empty((3, nv)), np.empty(3), np.empty(3)
+    Jx = np.empty((count if rows else 0, 1, nv))
+    normals, Jcs = np.empty((count, 3)), np.empty((S, 3, nv))
+    c_dot, jdv_c = np.empty(3), np.empty(3)
     a = 0
     for s in range(S):
         ready = False
+        Jc = Jcs[s]
         for o in range(O):
             if gap[s, o] >= cutoff:
                 continue
@@ -216,8 +236,10 @@ def clearances(T, joints, offsets, radii, supports, Jt, dJt, v, kinds, params, v
             x[a, 0] = phi - radii[s]
             xd[a, 0] = n0 * r0 + n1 * r1 + n2 * r2
             jdv[a, 0] = n0 * jdv_c[0] + n1 * jdv_c[1] + n2 * jdv_c[2] + quad
-            for k in range(nv):
-                Jx[a, 0, k] = n0 * Jc[0, k] + n1 * Jc[1, k] + n2 * Jc[2, k]
+            normals[a, 0], normals[a, 1], normals[a, 2] = n0, n1, n2
+            if rows:
+                for k in range(nv):
+                    Jx[a, 0, k] = n0 * Jc[0, k] + n1 * Jc[1, k] + n2 * Jc[2, k]
             pairs[a, 0], pairs[a, 1] = s, o
             a += 1
-    return x, xd, Jx, jdv, best, best_flat
+    return x, xd, Jx, jdv, best, best_flat, normals, Jcs

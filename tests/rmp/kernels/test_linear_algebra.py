@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from rmp.algebra import pullback, regularized_solve
 from rmp.errors import NonFiniteError, SingularError
-from rmp.kernels.pullback import accumulate_limits, accumulate_selected
+from rmp.kernels.pullback import accumulate, accumulate_limits, accumulate_selected, accumulate_spheres
 
 
 @settings(max_examples=100, deadline=None)
@@ -51,6 +51,29 @@ def test_structured_pullbacks_match_their_jacobians():
     J = np.concatenate([S, -S])
     np.testing.assert_allclose(f, 0.5 * J.T @ (Ml[:, 0, 0] * al[:, 0]), atol=1e-12)
     np.testing.assert_allclose(A, 0.5 * J.T @ (Ml[:, 0, 0, None] * J), atol=1e-12)
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(1, 6), st.integers(0, 40), st.floats(-3.0, 7.0))
+def test_sphere_pullback_matches_the_rows(seed, spheres, tasks, log_metric):
+    """Tasks ``n_p^T J_c[s_p]`` grouped by sphere: the same root RMP as the rows' pullback, to round-off."""
+    rng = np.random.default_rng(seed)
+    nv = 9
+    Jc = rng.normal(size=(spheres, 3, nv))
+    Jc[:, :, rng.integers(0, nv)] = 0.0  # a joint that moves no sphere
+    owner = np.sort(rng.integers(0, spheres, tasks))
+    n = rng.normal(size=(tasks, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    rows = np.einsum("pi,pin->pn", n, Jc[owner])[:, None, :]
+    Jdv, a = rng.normal(size=(tasks, 1)), rng.normal(size=(tasks, 1))
+    M = 10.0**log_metric * rng.uniform(0.0, 1.0, (tasks, 1, 1))
+    f, A = rng.normal(size=nv), rng.normal(size=(nv, nv))
+    f_rows, A_rows = f.copy(), A.copy()
+    accumulate(rows, Jdv, a, M, 0.7, f_rows, A_rows)
+    accumulate_spheres(Jc, owner, n, Jdv, a, M, 0.7, f, A)
+    scale = 1.0 + 10.0**log_metric * (1.0 + tasks)
+    np.testing.assert_allclose(f, f_rows, rtol=0.0, atol=1e-13 * scale * 10)
+    np.testing.assert_allclose(A, A_rows, rtol=0.0, atol=1e-13 * scale * 10)
 
 
 @settings(max_examples=200, deadline=None)
