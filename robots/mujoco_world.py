@@ -131,6 +131,9 @@ def detection_only(geom) -> None:
     geom.group = 0
 
 
+_CONTACT_BIT = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+
+
 def detect_contacts(model: mujoco.MjModel, data: mujoco.MjData) -> int:
     """Run collision detection at the current kinematics; return ``data.ncon``.
 
@@ -138,12 +141,13 @@ def detect_contacts(model: mujoco.MjModel, data: mujoco.MjData) -> int:
     needs fresh ``geom_xpos``/``geom_xmat``, e.g. after ``mj_kinematics`` or a step) and restores it, so the
     contacts appear in ``data.contact`` without ever entering the dynamics. The next step empties them.
     """
-    flags = model.opt.disableflags
-    model.opt.disableflags = flags & ~int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    options = model.opt
+    flags = options.disableflags
+    options.disableflags = flags & ~_CONTACT_BIT
     try:
         mujoco.mj_collision(model, data)
     finally:
-        model.opt.disableflags = flags
+        options.disableflags = flags
     return data.ncon
 
 

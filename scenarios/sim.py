@@ -114,6 +114,7 @@ class Simulator(ContactQueries):
         data = self._data
         self._qpos, self._qvel, self._ctrl = data.qpos, data.qvel, data.ctrl
         self._bias, self._passive = data.qfrc_bias, data.qfrc_passive
+        self._site_xpos, self._site_xmat = data.site_xpos, data.site_xmat  # views, read every step
         self._index_geoms()
         self._contacts: list[Contact] | None = None
         self._kinematics_stale = False
@@ -149,12 +150,12 @@ class Simulator(ContactQueries):
     @property
     def q(self) -> np.ndarray:
         """Joint positions [rad], shape ``(nq,)`` (a copy)."""
-        return self._data.qpos.copy()
+        return self._qpos.copy()
 
     @property
     def v(self) -> np.ndarray:
         """Joint velocities [rad/s], shape ``(nv,)`` (a copy)."""
-        return self._data.qvel.copy()
+        return self._qvel.copy()
 
     @property
     def t(self) -> float:
@@ -248,8 +249,7 @@ class Simulator(ContactQueries):
 
     def ee_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Return the tool-centre site's world position [m], shape ``(3,)``, and rotation, ``(3, 3)``."""
-        data = self._data
-        return data.site_xpos[self._ee].copy(), data.site_xmat[self._ee].reshape(3, 3).copy()
+        return self._site_xpos[self._ee].copy(), self._site_xmat[self._ee].reshape(3, 3).copy()
 
     def set_obstacle_pose(self, index: int, position, rotation=None) -> None:
         """Move the moving obstacle ``index``: frame origin ``position`` [m], world-from-frame ``rotation``.
