@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -62,3 +65,71 @@ def test_commands_stay_inside_the_limits(panda):
         q_next = controller._q + DT * v_next
         np.testing.assert_array_equal(command.q, np.clip(q_next, panda.q_min, panda.q_max))
         np.testing.assert_array_equal(command.v, np.clip(v_next, -panda.v_max, panda.v_max))
+
+
+class _Numpy:
+    """The tick's arithmetic in numpy (the controller's formulas), to check the compiled tick bit for bit."""
+
+    def __init__(self, controller):
+        self.q, self.v, self.a = controller._q.copy(), controller._v.copy(), np.zeros(controller._v.shape)
+        self.past_q, self.past_v = controller._past_q.copy(), controller._past_v.copy()
+
+    def tick(self, controller, q_m, v_m, h, row, count, a_next, fresh):
+        self.v += h * self.a
+        self.q += h * self.v
+        slot = (count - 1) % len(self.past_q)
+        self.past_q[slot], self.past_v[slot] = self.q, self.v
+        q_then, v_then = (self.q, self.v) if row is None else (self.past_q[row], self.past_v[row])
+        beta = 1.0 - math.exp(-h / controller.blend_s) if h > 0.0 and fresh else 0.0
+        dq, dv = beta * (q_m - q_then), beta * (v_m - v_then)
+        self.q += dq
+        self.v += dv
+        self.past_q[: min(count, len(self.past_q))] += dq
+        self.past_v[: min(count, len(self.past_v))] += dv
+        self.a = np.array(a_next, dtype=float)
+        v_next = self.v + controller.dt * self.a
+        q_next = self.q + controller.dt * v_next
+        q_next = np.minimum(np.maximum(q_next, controller._q_min), controller._q_max)
+        return q_next, np.minimum(np.maximum(v_next, controller._v_low), controller._v_max)
+
+
+class _Noisy:
+    def __init__(self, robot):
+        self.robot, self.rng = robot, np.random.default_rng(4)
+
+    def step(self, q, v):
+        return self.rng.normal(0.0, 3.0, self.robot.nv)
+
+
+@pytest.mark.parametrize("lag", [0, 3])
+def test_the_compiled_tick_is_the_numpy_tick(panda, lag):
+    """Integration, ring, blend (with a late, noisy sample) and command equal the numpy formulas exactly."""
+    flow = _Noisy(panda)
+    controller = rmp.Controller(flow, DT)
+    controller.reset(panda.home)
+    controller.update(panda.home, np.zeros(panda.nv), 0.0, now=0.0)
+    mirror, rng = _Numpy(controller), np.random.default_rng(5)
+    mirror.a = controller._a.copy()
+    for k in range(1, 120):
+        now, sample_t = k * DT, max(k - lag, 0) * DT
+        q_m = panda.home + rng.normal(0.0, 1e-3, panda.nq)
+        v_m = rng.normal(0.0, 1e-2, panda.nv)
+        flow.rng, replay = np.random.default_rng(k), np.random.default_rng(k)
+        before = controller._count
+        command = controller.update(q_m, v_m, sample_t, now=now)
+        row = controller._past(sample_t)
+        q_target, v_target = mirror.tick(
+            controller,
+            q_m,
+            v_m,
+            now - (k - 1) * DT,
+            row,
+            before + 1,
+            replay.normal(0.0, 3.0, panda.nv),
+            k > lag,
+        )
+        np.testing.assert_array_equal(controller._q, mirror.q)
+        np.testing.assert_array_equal(controller._v, mirror.v)
+        np.testing.assert_array_equal(command.q, q_target)
+        np.testing.assert_array_equal(command.v, v_target)
+        np.testing.assert_array_equal(command.qdd, mirror.a)

@@ -229,3 +229,37 @@ def test_no_pairs_no_tasks(panda):
 def test_unknown_geometry_is_a_typed_error(panda):
     with pytest.raises(rmp.errors.InvalidGain, match="valid geometries"):
         CulledPairDistance(panda.collision_model, [("panda_link0_0", "nope")])
+
+
+def _numpy_pair_state(kin, results, active, x, joint_a, joint_b):
+    """The task terms in numpy (point terms, differences, ``einsum``): the compiled terms' reference."""
+    chosen = [results[k] for k in active.tolist()]
+    wa = np.array([r.getNearestPoint1() for r in chosen])
+    wb = np.array([r.getNearestPoint2() for r in chosen])
+    n = np.array([r.normal for r in chosen])
+    p_dot, J, jdv = kin.point_terms(
+        np.concatenate([joint_a[active], joint_b[active]]), np.concatenate([wa, wb])
+    )
+    A = active.size
+    J_x = np.einsum("ai,ain->an", n, J[A:] - J[:A])
+    xd = np.einsum("ai,ai->a", n, p_dot[A:] - p_dot[:A])
+    c = np.einsum("ai,ai->a", n, jdv[A:] - jdv[:A])
+    return x[:, None], xd[:, None], J_x[:, None, :], c[:, None]
+
+
+def test_compiled_pair_terms_are_the_numpy_terms(every_robot):
+    """The pairs' task terms equal the numpy form bit for bit (the same sums in the same order)."""
+    active = 0
+    for q, v in _states(every_robot, 25, seed=2):
+        kin, culled, reference = _maps(every_robot, cutoff=0.2)
+        kin.compute(q, v)
+        got = culled.compute(kin)
+        if not len(culled.pairs):
+            continue
+        results = culled.geometry_data.distanceResults
+        x = np.array([results[k].min_distance for k in culled.pairs.tolist()])
+        want = _numpy_pair_state(kin, results, culled.pairs, x, culled._joint_a, culled._joint_b)
+        for a, b in zip(got, want, strict=True):
+            np.testing.assert_array_equal(a, b)
+        active += 1
+    assert active > 0
