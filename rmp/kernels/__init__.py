@@ -11,7 +11,9 @@ called with whole stacks at a time. The shared ones live here:
 - :mod:`rmp.kernels.pullback`: pullbacks of stacked task RMPs accumulated into the root RMP;
 - :mod:`rmp.kernels.solve`: the scaled, ridge-regularized Cholesky resolve;
 - :mod:`rmp.kernels.fused`: the built-in leaves of a flow as one program (:mod:`rmp.fused`), and whole
-  batched steps (:mod:`rmp.batch`).
+  batched steps (:mod:`rmp.batch`);
+- :mod:`rmp.kernels.reference`: the arithmetic of a :class:`rmp.Controller` tick (the reference state, its
+  ring of past values, the blend of a measurement, the command).
 
 Kernels that belong to one idea sit beside it: each built-in leaf's policy in its leaf module, each map's
 state in its map module, the primitive distances in :mod:`rmp.geometry.distance`, the exact assignment in
