@@ -34,11 +34,16 @@ def braking_leaves(leaves) -> list:
     return [leaf for leaf in leaves if getattr(leaf, "braking", False)]
 
 
-def braking_rows(leaves, a_max: np.ndarray, dt: float, brake_mps2: float):
+def braking_rows(leaves, v: np.ndarray, a_max: np.ndarray, dt: float, brake_mps2: float):
     """Stack the braking rows of ``leaves`` at the flow's last step.
+
+    The approach speed is the arm's own, ``J q_dot``: an obstacle that moves toward the arm faster than it
+    can get away is the collision leaf's to answer; the rows only keep the arm from driving into it. For
+    static obstacles it is the clearance's velocity ``x_dot`` itself.
 
     Args:
         leaves: the clearance leaves (:func:`braking_leaves`); their ``last`` terms must be of this step.
+        v: joint velocities [rad/s] (nv,).
         a_max: joint acceleration limits [rad/s^2] (nv,).
         dt: look-ahead [s].
         brake_mps2: deceleration budget ``alpha`` [m/s^2].
@@ -53,7 +58,10 @@ def braking_rows(leaves, a_max: np.ndarray, dt: float, brake_mps2: float):
         if terms is None or terms.task.x.shape[0] == 0:
             continue
         task = terms.task
-        rows = _rows(task.x[:, 0], task.xd[:, 0], task.J[:, 0, :], task.Jdv[:, 0], a_max, dt, brake_mps2)
+        J = task.J[:, 0, :]
+        obstacles = getattr(leaf.map, "obstacles", None)
+        xd = J @ v if getattr(obstacles, "moving", False) else task.xd[:, 0]
+        rows = _rows(task.x[:, 0], xd, J, task.Jdv[:, 0], a_max, dt, brake_mps2)
         blocks.append(rows)
     if not blocks:
         return np.zeros((0, a_max.shape[0])), np.zeros(0)

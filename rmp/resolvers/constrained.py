@@ -153,7 +153,7 @@ class Constrained:
         lb, ub = self.bounds(problem.q, problem.v)
         M, f = problem.M, problem.f
         free = regularized_solve(M, f, self.metric_scale, self.ridge)  # raises on non-finite input
-        G, b = self.braking_rows(problem.leaves)
+        G, b = self.braking_rows(problem.leaves, problem.v)
         if _inside(free, lb, ub) and not violated(G, b, free, 1e-9):
             return free
         qdd = self.solve_box(M, f, lb, ub)
@@ -161,12 +161,15 @@ class Constrained:
             return qdd
         return self.solve_rows(M, f, lb, ub, G, b)
 
-    def braking_rows(self, leaves) -> tuple[np.ndarray, np.ndarray]:
-        """The braking rows ``(G, b)`` of the clearance leaves at the last step (none without a budget)."""
+    def braking_rows(self, leaves, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The braking rows ``(G, b)`` of the clearance leaves at the last step, joint velocities ``v``.
+
+        None without a budget (``brake_mps2``).
+        """
         nv = self.limits[3].shape[0]
         if self.brake_mps2 is None:
             return np.zeros((0, nv)), np.zeros(0)
-        return braking_rows(braking_leaves(leaves), self.limits[3], self.dt, self.brake_mps2)
+        return braking_rows(braking_leaves(leaves), v, self.limits[3], self.dt, self.brake_mps2)
 
     def solve_rows(self, M, f, lb, ub, G, b) -> np.ndarray:
         """The QP of the root RMP ``(f, M)`` within ``[lb, ub]`` and the rows ``G qdd >= b``.

@@ -120,13 +120,29 @@ def test_the_rows_keep_faster_approaches_brakeable_than_the_box_alone(request, a
 
     def rows_of(v):
         flow.step(q, v)  # the clearance terms of this state
-        return flow.resolver.braking_rows(flow.leaves)
+        return flow.resolver.braking_rows(flow.leaves, v)
 
     assert rows_of(fast)[0].shape[0] > 0  # the spheres near the tool approach
     kept_by_rows = _fastest_kept(flow, q, fast, rows_of)
     kept_by_box = _fastest_kept(box_only, q, fast, rows_of)
     assert 0.0 < kept_by_box < kept_by_rows < 1.0
     assert braking_leaves(flow.leaves) == [flow.leaves[1]]
+
+
+def test_an_obstacle_coming_at_a_resting_arm_gives_no_rows(panda):
+    """The rows brake the arm's own approach; an oncoming obstacle is the collision leaf's to answer."""
+    flow, q, _ = _approach_flow(panda, brake=2.0)
+    leaf = flow.leaves[1]
+    ball = leaf.obstacles[0]
+    leaf.update([rmp.Sphere(ball.center, ball.radius, velocity=[-1.0, 0.0, 0.0])])  # at the tool, 1 m/s
+    rest = np.zeros(panda.nv)
+    flow.step(q, rest)
+    assert np.any(leaf.last.task.xd < 0.0)  # the clearances shrink
+    G, _ = flow.resolver.braking_rows(flow.leaves, rest)
+    assert G.shape[0] == 0
+    moving = rest.copy()
+    moving[0] = 0.5
+    assert flow.resolver.braking_rows(flow.leaves, moving)[0].shape[0] > 0  # the arm's own motion counts
 
 
 @pytest.mark.parametrize("arm", ["panda", "ur5_by_path"])
