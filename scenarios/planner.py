@@ -7,6 +7,11 @@ least-squares inverse kinematics of the tool position from the start and from se
 kept when valid and within 5 mm of the target; RRT-Connect then plans from the start to any of them in joint
 space (edges checked at OMPL's default resolution). Self-collision is not checked. Planning time includes
 the inverse kinematics. Optional: needs the ``planner`` extra (``pip install "rmp-centroids[planner]"``).
+
+The result does not depend on the machine or its load: the inverse kinematics runs a fixed number of seeded
+restarts, OMPL's random numbers are seeded from ``seed`` before every plan, and the planner stops after a
+budget of state validity checks (:data:`CHECK_BUDGET`), not after a wall-clock time. The same scenario and
+seed give the same success and the same path anywhere; only ``planning_time_s`` is measured.
 """
 
 from __future__ import annotations
@@ -22,6 +27,10 @@ from scenarios.build import build_flow
 from scenarios.schema import Scenario
 
 INSTALL_HINT = 'the planner row needs OMPL: pip install "rmp-centroids[planner]"'
+CHECK_BUDGET = 20000
+"""State validity checks (edge checks included) RRT-Connect may spend on one plan before it gives up."""
+IK_RESTARTS = 100
+"""Seeded random configurations the goal inverse kinematics starts from, after the start configuration."""
 
 
 def available() -> bool:
@@ -54,34 +63,73 @@ class _Collision:
         return bool(inside) and self.clearance(q) >= 0.0
 
 
-def _ik(robot, collision: _Collision, target, q0, rng, budget_s: float, wanted: int = 3):
+def _ik_step(robot, collision: _Collision, data, frame: int, target, q, margin_m: float):
+    """One damped least-squares step on the tool position error and the spheres closer than ``margin_m``.
+
+    Rows: the tool's position Jacobian (error ``target - p``) and, for each control sphere ``i`` with
+    clearance ``d_i < margin_m`` to its nearest obstacle (unit gradient ``n_i``), ``n_i^T J_i`` with the
+    wanted increase ``margin_m - d_i``: the goal configurations keep the arm's body off the obstacles.
+    """
+    model = robot.model
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    err = target - data.oMf[frame].translation
+    rows = [pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[:3]]
+    wanted = [err]
+    pairs = zip(collision.frames, collision.centers, strict=True)
+    world = np.array([data.oMf[int(f)].act(c) for f, c in pairs])
+    if len(collision.obstacles):
+        distances = collision.obstacles.distances(world)
+        nearest = distances.argmin(axis=1)
+        clearance = distances[np.arange(len(world)), nearest] - collision.radii
+        close = np.flatnonzero(clearance < margin_m)
+        if close.size:
+            normals = collision.obstacles.terms(world[close], nearest[close], np.zeros((close.size, 3)))[0]
+            for k, i in enumerate(close):
+                f = int(collision.frames[i])
+                jac = pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)
+                arm = world[i] - data.oMf[f].translation
+                point = jac[:3] - pin.skew(arm) @ jac[3:]
+                rows.append(3.0 * (normals[k] @ point)[None, :])
+                wanted.append(3.0 * np.array([margin_m - clearance[i]]))
+    a, b = np.vstack(rows), np.concatenate(wanted)
+    step = a.T @ np.linalg.solve(a @ a.T + 1e-3 * np.eye(len(b)), b)
+    norm = np.linalg.norm(step)
+    step = step if norm < 0.3 else step * (0.3 / norm)
+    return np.clip(q + step, robot.q_min, robot.q_max), float(np.linalg.norm(err))
+
+
+def _ik(robot, collision: _Collision, target, q0, rng, wanted: int = 3, margin_m: float = 0.01):
+    """Goal configurations: the tool within 5 mm of ``target`` and every control sphere clear (seeded)."""
     model, data = robot.model, robot.model.createData()
     frame = model.getFrameId(robot.ee_frame)
-    goals, deadline = [], time.perf_counter() + budget_s
-    starts = [q0] + [rng.uniform(robot.q_min, robot.q_max) for _ in range(200)]
+    goals = []
+    starts = [q0] + [rng.uniform(robot.q_min, robot.q_max) for _ in range(IK_RESTARTS)]
     for q in starts:
-        if len(goals) >= wanted or time.perf_counter() > deadline:
+        if len(goals) >= wanted:
             break
         q = q.copy()
-        for _ in range(150):
-            pin.framesForwardKinematics(model, data, q)
-            err = target - data.oMf[frame].translation
-            if np.linalg.norm(err) < 0.005:
+        for _ in range(200):
+            q, error = _ik_step(robot, collision, data, frame, target, q, margin_m)
+            if error < 0.004 and collision.valid(q):
                 break
-            pin.computeJointJacobians(model, data, q)
-            J = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[:3]
-            q = np.clip(q + J.T @ np.linalg.solve(J @ J.T + 1e-3 * np.eye(3), err), robot.q_min, robot.q_max)
         pin.framesForwardKinematics(model, data, q)
         if np.linalg.norm(target - data.oMf[frame].translation) < 0.005 and collision.valid(q):
             goals.append(q)
     return goals
 
 
-def plan_scenario(scenario: Scenario, time_limit_s: float = 2.0, seed: int = 0) -> dict:
-    """RRT-Connect from the start to the scenario's first target.
+def plan_scenario(scenario: Scenario, check_budget: int = CHECK_BUDGET, seed: int = 0) -> dict:
+    """RRT-Connect from the start to the scenario's first target, deterministic in ``(scenario, seed)``.
+
+    Args:
+        scenario: the scene (robot, start, obstacles, first target).
+        check_budget: state validity checks the planner may spend before it gives up.
+        seed: seeds the inverse kinematics restarts and OMPL's random numbers.
 
     Returns:
-        ``{"name", "success", "planning_time_s", "path_length_rad"}`` (``None`` length without a path).
+        ``{"name", "success", "planning_time_s", "path_length_rad", "path"}``: ``path`` is the joint-space
+        path ``(m, nq)`` [rad] as a list of lists, ``None`` (and no length) without one.
 
     Raises:
         ImportError: OMPL is not installed (:data:`INSTALL_HINT`).
@@ -98,12 +146,19 @@ def plan_scenario(scenario: Scenario, time_limit_s: float = 2.0, seed: int = 0) 
     target = np.asarray(scenario.targets[0].position, dtype=float)
     start_time = time.perf_counter()
     rng = np.random.default_rng([seed, 11])
-    goals = _ik(robot, collision, target, setup.q0, rng, 0.5 * time_limit_s)
-    result = {"name": scenario.name, "success": False, "planning_time_s": None, "path_length_rad": None}
+    goals = _ik(robot, collision, target, setup.q0, rng)
+    result = {
+        "name": scenario.name,
+        "success": False,
+        "planning_time_s": None,
+        "path_length_rad": None,
+        "path": None,
+    }
     if not goals or not collision.valid(setup.q0):
         result["planning_time_s"] = time.perf_counter() - start_time
         return result
     n = robot.nq
+    ou.RNG.setSeed(int(np.random.default_rng([seed, 12]).integers(1, 2**31 - 1)))  # before any sampler
     space = ob.RealVectorStateSpace(n)
     bounds = ob.RealVectorBounds(n)
     for i in range(n):
@@ -111,7 +166,13 @@ def plan_scenario(scenario: Scenario, time_limit_s: float = 2.0, seed: int = 0) 
         bounds.setHigh(i, float(robot.q_max[i]))
     space.setBounds(bounds)
     ss = og.SimpleSetup(space)
-    ss.setStateValidityChecker(lambda s: collision.valid(np.array([s[i] for i in range(n)])))
+    checks = [0]
+
+    def valid(state) -> bool:
+        checks[0] += 1
+        return collision.valid(np.array([state[i] for i in range(n)]))
+
+    ss.setStateValidityChecker(valid)
     start = space.allocState()
     for i in range(n):
         start[i] = float(setup.q0[i])
@@ -124,22 +185,24 @@ def plan_scenario(scenario: Scenario, time_limit_s: float = 2.0, seed: int = 0) 
     ss.setStartState(start)
     ss.setGoal(goal)
     ss.setPlanner(og.RRTConnect(ss.getSpaceInformation()))
-    remaining = max(time_limit_s - (time.perf_counter() - start_time), 0.1)
-    solved = ss.solve(remaining)
+    solved = ss.solve(ob.PlannerTerminationCondition(lambda: checks[0] >= check_budget))
     result["planning_time_s"] = time.perf_counter() - start_time
     if solved and ss.haveExactSolutionPath():
+        path = ss.getSolutionPath()
         result["success"] = True
-        result["path_length_rad"] = float(ss.getSolutionPath().length())
+        result["path_length_rad"] = float(path.length())
+        states = [path.getState(k) for k in range(path.getStateCount())]
+        result["path"] = [[float(state[i]) for i in range(n)] for state in states]
     return result
 
 
-def planner_rows(scenarios, time_limit_s: float = 2.0) -> tuple[dict, list[dict]]:
+def planner_rows(scenarios, check_budget: int = CHECK_BUDGET) -> tuple[dict, list[dict]]:
     """The ``rrt-connect`` row of a compare table and the per-scenario results.
 
     Row: ``method``, ``success_rate``, ``median_planning_time_s`` (over successes), ``median_path_length_rad``
     (joint-space length of the path, over successes).
     """
-    results = [plan_scenario(s, time_limit_s, seed=i) for i, s in enumerate(scenarios)]
+    results = [plan_scenario(s, check_budget, seed=i) for i, s in enumerate(scenarios)]
     ok = [r for r in results if r["success"]]
     row = {
         "method": "rrt-connect",

@@ -1,7 +1,9 @@
 """Trap suites: the target sits behind a wall on the straight path, and the methods compared on them.
 
 ``traps`` (registered in :data:`scenarios.suite.GENERATORS`) alternates two kinds, on any arm
-(``--robot``; the dimensions scale with the arm's geometry, :func:`arm_frame`; Panda-sized below):
+(``--robot``; the dimensions scale with the arm's reach, :func:`trap_frame`, and the target sits at about
+0.7 of the reach from the shoulder, so that the arm's body, not only its tool, has a way around the wall;
+Panda-sized below):
 
 - *symmetric* (even ``i``): a wall (a thin box, half width 0.15-0.17 m) stands across the straight path from
   the start tool position to the target, which sits 0.15-0.18 m behind it; both ways around are open;
@@ -10,7 +12,8 @@
   advance fails about half the time.
 
 Scenario ``i`` depends only on ``(seed, i)``; a draw whose obstacles come closer than 2 cm to the robot's
-control spheres at the start is drawn again.
+control spheres at the start is drawn again. Whether a collision-free way exists is the planner's to say
+(:mod:`scenarios.planner`; ``--compare`` reports it per scenario and counts success over the feasible ones).
 
 :data:`METHODS` are the ways of resolving them that ``rmp bench suite traps --compare`` reports: the
 deterministic resolver; the same exploration (the :class:`~rmp.leaves.Detour` leaf's bimodal proposal) sampled
@@ -52,7 +55,39 @@ METHODS: dict[str, tuple[str, dict, dict | None]] = {
 PROPOSALS = ("detour_rmp", "body_detour_rmp")
 
 
-#: Panda-sized trap dimensions [m] (the unit ``ell = 1``); every arm scales them by its own unit.
+#: the Panda's reach [m] from its shoulder (:func:`arm_reach`): the trap dimensions below are Panda-sized
+#: (``ell = 1``) and every arm scales them by ``ell = reach / REFERENCE_REACH_M``
+REFERENCE_REACH_M = 0.947
+#: the target's distance from the shoulder, as a share of the arm's reach: far enough in that the arm can
+#: still bend its body around the wall (at the edge of its reach it would have to pass straight through)
+TARGET_REACH_SHARE = (0.66, 0.72)
+REACH_SAMPLES = 2000
+
+
+@functools.cache
+def arm_reach(robot: str) -> tuple[np.ndarray, float]:
+    """``(shoulder (3,), reach [m])``: the largest tool distance from the shoulder over seeded configurations.
+
+    :data:`REACH_SAMPLES` configurations drawn uniformly within the joint limits (seed 0, continuous joints
+    over one turn); the shoulder is :func:`scenarios.reach.reach_estimate`'s. A lower bound of the true reach.
+    """
+    import pinocchio as pin
+
+    import robots
+
+    model = robots.load(robot)
+    data, frame = model.model.createData(), model.model.getFrameId(model.ee_frame)
+    shoulder = reach_estimate(robot)[0]
+    low, high = np.maximum(model.q_min, -np.pi), np.minimum(model.q_max, np.pi)
+    best = 0.0
+    for q in np.random.default_rng(0).uniform(low, high, (REACH_SAMPLES, model.nq)):
+        pin.framesForwardKinematics(model.model, data, q)
+        best = max(best, float(np.linalg.norm(data.oMf[frame].translation - shoulder)))
+    return shoulder, best
+
+
+#: Panda-sized clutter dimensions [m]: the remaining reach from the home tool position that :func:`arm_frame`
+#: divides by (the clutter suite's unit)
 REFERENCE_REMAINING_REACH_M = 0.747
 
 
@@ -62,8 +97,8 @@ def arm_frame(robot: str) -> tuple[np.ndarray, np.ndarray, float]:
 
     ``h`` is the horizontal direction from the base axis to the tool at the home configuration; ``ell``
     blends 1 and the arm's remaining reach from there, ``D = reach - |p0 - shoulder|``
-    (:func:`scenarios.reach.reach_estimate`), relative to the Panda's: ``ell = (1 + D / 0.747) / 2``.
-    Nothing in it names an arm.
+    (:func:`scenarios.reach.reach_estimate`), relative to the Panda's: ``ell = (1 + D / 0.747) / 2``
+    (the clutter suite's unit; the traps use :func:`trap_frame`). Nothing in it names an arm.
     """
     p0 = _robot_geometry(robot)[0]
     shoulder, reach = reach_estimate(robot)
@@ -73,34 +108,67 @@ def arm_frame(robot: str) -> tuple[np.ndarray, np.ndarray, float]:
     return p0, h, 0.5 * (1.0 + remaining / REFERENCE_REMAINING_REACH_M)
 
 
+def trap_frame(robot: str) -> tuple[np.ndarray, np.ndarray, float]:
+    """Home tool position ``p0`` (3,), horizontal heading ``h`` (3,) and the traps' length unit ``ell``.
+
+    ``p0`` and ``h`` as in :func:`arm_frame`; ``ell`` is the arm's reach from its shoulder
+    (:func:`arm_reach`) relative to the Panda's, ``reach / 0.947 m``. Nothing in it names an arm.
+    """
+    p0, h, _ = arm_frame(robot)
+    return p0, h, arm_reach(robot)[1] / REFERENCE_REACH_M
+
+
+def _heading(p0, h, shoulder, reach, depth, height, share, turn) -> np.ndarray:
+    """Horizontal unit direction ``u`` from ``p0`` toward a target ``share * reach`` from the shoulder.
+
+    The target, ``height`` above ``p0``, lies on the circle about the base axis whose radius puts it at that
+    distance from the shoulder, turned from ``h`` (to the side ``turn``, +1 or -1) by the angle that makes its
+    horizontal distance from ``p0`` equal ``depth`` (straight along ``h`` when no angle does).
+    """
+    z = p0[2] + height - shoulder[2]
+    radius = np.sqrt(max((share * reach) ** 2 - z**2, 1e-6))
+    r0 = float(np.hypot(p0[0] - shoulder[0], p0[1] - shoulder[1]))
+    cos = np.clip((r0**2 + radius**2 - depth**2) / (2.0 * r0 * radius), -1.0, 1.0)
+    angle = turn * float(np.arccos(cos)) + float(np.arctan2(h[1], h[0]))
+    target = shoulder[:2] + radius * np.array([np.cos(angle), np.sin(angle)])
+    u = np.array([*(target - p0[:2]), 0.0])
+    return u / np.linalg.norm(u) if np.linalg.norm(u) > 1e-6 else h
+
+
 def trap_geometry(seed: int, i: int, robot: str = "panda"):
     """Boxes ``[(center, half_extents, yaw), ...]``, the target, the kind and the closed side of trap ``i``.
 
-    In the arm's frame of :func:`arm_frame` (``p0``, heading ``h``, side axis ``s = z x h``, unit ``ell``):
-    the wall's centre sits ``(0.153..0.213) ell`` beyond ``p0`` along ``h``, ``(0.047..0.127) ell`` below it
-    and ``+-0.04 ell`` sideways; half width ``(0.15..0.17) ell``, half height ``(0.16..0.22) ell``, thickness
-    0.03 m; the target ``(0.15..0.18) ell`` behind the wall. The side wall runs from the wall's end back to
-    ``0.107 ell`` behind ``p0`` (shorter, down to ``0.05 ell`` before ``p0``, when draws touch the arm's
-    control spheres at the start). For the closed side, +1 = the ``+s`` side.
+    In the arm's frame of :func:`trap_frame` (``p0``, unit ``ell``): the trap's horizontal axis ``u`` points
+    from ``p0`` to where the target goes, at ``(0.66..0.72)`` of the arm's reach from its shoulder
+    (:func:`arm_reach`; ``u`` turns away from the home heading ``h``, to a side drawn per trap, as much as
+    the arm's home pose asks, :func:`_heading`), side axis ``s = z x u``. The wall's centre sits
+    ``(0.153..0.213) ell`` beyond ``p0`` along ``u``, ``(0.047..0.127) ell`` below it and ``+-0.04 ell``
+    sideways; half width ``(0.15..0.17) ell``, half height ``(0.16..0.22) ell``, thickness 0.03 m; the target
+    ``(0.15..0.18) ell`` behind the wall. The side wall runs from the wall's end back to ``0.107 ell`` behind
+    ``p0`` (shorter, down to ``0.05 ell`` before ``p0``, when draws touch the arm's control spheres at the
+    start). For the closed side, +1 = the ``+s`` side.
     """
     rng = np.random.default_rng([seed, i])
-    p0, h, ell = arm_frame(robot)
-    side = np.cross([0.0, 0.0, 1.0], h)
-    yaw = float(np.arctan2(h[1], h[0]))
+    p0, h, ell = trap_frame(robot)
+    shoulder, reach = arm_reach(robot)
+    up = np.array([0.0, 0.0, 1.0])
     kind = "symmetric" if i % 2 == 0 else "asymmetric"
     closed = (1 if (i // 2) % 2 else -1) if kind == "asymmetric" else 0
     for attempt in range(100):
         ahead, lateral, below = rng.uniform(0.153, 0.213), rng.uniform(-0.04, 0.04), rng.uniform(0.047, 0.127)
         hw, hz = rng.uniform(0.15, 0.17) * ell, rng.uniform(0.16, 0.22) * ell
-        wall = p0 + ell * (ahead * h + lateral * side - below * np.array([0.0, 0.0, 1.0]))
-        boxes = [(wall, np.array([0.015, hw, hz]), yaw)]
         behind, shift, lift = rng.uniform(0.15, 0.18), rng.uniform(-0.03, 0.03), rng.uniform(-0.04, 0.04)
-        target = wall + ell * (behind * h + shift * side + lift * np.array([0.0, 0.0, 1.0]))
+        share, turn = rng.uniform(*TARGET_REACH_SHARE), rng.choice([-1.0, 1.0])
+        u = _heading(p0, h, shoulder, reach, (ahead + behind) * ell, (lift - below) * ell, share, turn)
+        side, yaw = np.cross(up, u), float(np.arctan2(u[1], u[0]))
+        wall = p0 + ell * (ahead * u + lateral * side - below * up)
+        boxes = [(wall, np.array([0.015, hw, hz]), yaw)]
+        target = wall + ell * (behind * u + shift * side + lift * up)
         if closed:
             # back to a little behind the home tool position; shorter after draws that touch the arm
             back = max(0.107 * (1.0 - attempt / 40.0), -0.05) * ell
-            length = float((wall - p0) @ h) + back
-            center = wall - 0.5 * length * h + closed * (hw - 0.015) * side
+            length = float((wall - p0) @ u) + back
+            center = wall - 0.5 * length * u + closed * (hw - 0.015) * side
             boxes.append((center, np.array([0.5 * length, 0.015, hz]), yaw))
         primitives = [Box(c, e, rotation=rpy_matrix((0.0, 0.0, y))) for c, e, y in boxes]
         if start_clearance(robot, primitives) >= 0.02:

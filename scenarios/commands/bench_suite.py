@@ -308,7 +308,7 @@ def _compare(args: argparse.Namespace, scenarios, all_rows: list[dict]) -> int:
 
     print(f"suite {args.name} (seed {args.seed}, robot {args.robot}, {len(scenarios)} scenarios)")
     print(
-        f"{'method':<26}{'success %':>10}{'sym %':>8}{'asym %':>8}"
+        f"{'method':<26}{'success %':>10}{'of feasible %':>14}{'sym %':>8}{'asym %':>8}"
         f"{'collide %':>10}{'min clear mm':>13}{'median t s':>11}"
     )
     planner = report.get("planner")
@@ -319,11 +319,14 @@ def _compare(args: argparse.Namespace, scenarios, all_rows: list[dict]) -> int:
             f"{fmt(planner['median_path_length_rad'], 1, 2)} rad"
         )
         print(f"planner succeeds, every reactive method fails: {', '.join(report['planner_only']) or 'none'}")
+        infeasible = [s["name"] for s in report["scenarios"] if not s["feasible"]]
+        print(f"infeasible (no path found by the planner): {', '.join(infeasible) or 'none'}")
     for row in table:
         if row is planner:
             continue
         print(
             f"{row['method']:<26}{fmt(row['success_rate'], 100):>10}"
+            f"{fmt(row.get('success_rate_feasible'), 100):>14}"
             f"{fmt(row.get('success_rate_symmetric'), 100):>8}"
             f"{fmt(row.get('success_rate_asymmetric'), 100):>8}{fmt(row['collision_rate'], 100):>10}"
             f"{fmt(row['min_clearance_m'], 1000):>13}{fmt(row['median_time_to_target_s'], 1, 2):>11}"
@@ -332,10 +335,13 @@ def _compare(args: argparse.Namespace, scenarios, all_rows: list[dict]) -> int:
 
 
 def _planner(report: dict, scenarios, outcomes: dict[str, list[bool]]) -> None:
-    """Add the ``rrt-connect`` row, ``feasible_rate`` (traps) and ``planner_only`` to a compare report.
+    """Add the ``rrt-connect`` row, feasibility and ``planner_only`` to a compare report.
 
     ``report["planner"]`` is the row (also appended to ``methods``); ``planner_only`` lists the scenarios the
-    planner solves and every reactive method fails. Without OMPL the row is skipped with a message on stderr.
+    planner solves and every reactive method fails. The planner also decides which scenarios are feasible (a
+    collision-free path exists): ``report["scenarios"]`` lists each scenario's name, kind and ``feasible``,
+    and every method row gets ``feasible_rate`` and its success over the feasible scenarios
+    (``success_rate_feasible``, and per kind). Without OMPL the row is skipped with a message on stderr.
     """
     from scenarios import planner
 
@@ -350,6 +356,20 @@ def _planner(report: dict, scenarios, outcomes: dict[str, list[bool]]) -> None:
         for i, r in enumerate(results)
         if r["success"] and not any(done[i] for done in outcomes.values())
     ]
-    if report["suite"] == "traps":
-        for method_row in report["methods"]:
-            method_row["feasible_rate"] = row["success_rate"]
+    feasible = [bool(r["success"]) for r in results]
+    report["scenarios"] = [
+        {"name": s.name, "kind": _kind(s), "feasible": ok} for s, ok in zip(scenarios, feasible, strict=True)
+    ]
+    for method_row in report["methods"]:
+        method_row["feasible_rate"] = row["success_rate"]
+        done = outcomes.get(method_row["method"], feasible)
+        for label, kind in (("", None), ("_symmetric", "symmetric"), ("_asymmetric", "asymmetric")):
+            kinds = [_kind(s) for s in scenarios]
+            picked = [d for d, ok, k in zip(done, feasible, kinds, strict=True) if ok and kind in (None, k)]
+            if kind is None or any(kind in s.tags for s in scenarios):
+                method_row[f"success_rate{label}_feasible"] = sum(picked) / len(picked) if picked else None
+
+
+def _kind(scenario) -> str | None:
+    """A trap's kind from its tags (``symmetric`` or ``asymmetric``), ``None`` for other suites."""
+    return next((t for t in scenario.tags if t in ("symmetric", "asymmetric")), None)
