@@ -339,7 +339,8 @@ def _planner(report: dict, scenarios, outcomes: dict[str, list[bool]]) -> None:
 
     ``report["planner"]`` is the row (also appended to ``methods``); ``planner_only`` lists the scenarios the
     planner solves and every reactive method fails. The planner also decides which scenarios are feasible (a
-    collision-free path exists): ``report["scenarios"]`` lists each scenario's name, kind and ``feasible``,
+    collision-free path exists): ``report["scenarios"]`` lists each scenario's name, kind, ``feasible`` and
+    each method's ``success`` on it,
     and every method row gets ``feasible_rate`` and its success over the feasible scenarios
     (``success_rate_feasible``, and per kind). Without OMPL the row is skipped with a message on stderr.
     """
@@ -358,7 +359,13 @@ def _planner(report: dict, scenarios, outcomes: dict[str, list[bool]]) -> None:
     ]
     feasible = [bool(r["success"]) for r in results]
     report["scenarios"] = [
-        {"name": s.name, "kind": _kind(s), "feasible": ok} for s, ok in zip(scenarios, feasible, strict=True)
+        {
+            "name": s.name,
+            "kind": _kind(s),
+            "feasible": ok,
+            "success": {method: done[i] for method, done in outcomes.items()},
+        }
+        for i, (s, ok) in enumerate(zip(scenarios, feasible, strict=True))
     ]
     for method_row in report["methods"]:
         method_row["feasible_rate"] = row["success_rate"]

@@ -13,7 +13,7 @@ from scenarios.suite import generate
 
 def test_planner_solves_a_trap_with_a_collision_free_path():
     scenario = generate("traps", 2, seed=4242)[1]  # a trap the planner solves within its budget
-    result = planner.plan_scenario(scenario, time_limit_s=3.0)
+    result = planner.plan_scenario(scenario)
     assert result["success"] and result["path_length_rad"] > 0.0 and result["planning_time_s"] > 0.0
 
 
