@@ -128,8 +128,9 @@ def plan_scenario(scenario: Scenario, check_budget: int = CHECK_BUDGET, seed: in
         seed: seeds the inverse kinematics restarts and OMPL's random numbers.
 
     Returns:
-        ``{"name", "success", "planning_time_s", "path_length_rad", "path"}``: ``path`` is the joint-space
-        path ``(m, nq)`` [rad] as a list of lists, ``None`` (and no length) without one.
+        ``{"name", "success", "planning_time_s", "path_length_rad", "path", "checks"}``: ``path`` is the
+        joint-space path ``(m, nq)`` [rad] as a list of lists, ``None`` (and no length) without one;
+        ``checks`` the validity checks RRT-Connect made (absent when no goal configuration was found).
 
     Raises:
         ImportError: OMPL is not installed (:data:`INSTALL_HINT`).
@@ -187,6 +188,7 @@ def plan_scenario(scenario: Scenario, check_budget: int = CHECK_BUDGET, seed: in
     ss.setPlanner(og.RRTConnect(ss.getSpaceInformation()))
     solved = ss.solve(ob.PlannerTerminationCondition(lambda: checks[0] >= check_budget))
     result["planning_time_s"] = time.perf_counter() - start_time
+    result["checks"] = checks[0]
     if solved and ss.haveExactSolutionPath():
         path = ss.getSolutionPath()
         result["success"] = True

@@ -170,6 +170,7 @@ def trap_geometry(seed: int, i: int, robot: str = "panda"):
             length = float((wall - p0) @ u) + back
             center = wall - 0.5 * length * u + closed * (hw - 0.015) * side
             boxes.append((center, np.array([0.5 * length, 0.015, hz]), yaw))
+        boxes = [(np.round(c, 4), np.round(e, 4), round(y, 6)) for c, e, y in boxes]  # as written out
         primitives = [Box(c, e, rotation=rpy_matrix((0.0, 0.0, y))) for c, e, y in boxes]
         if start_clearance(robot, primitives) >= 0.02:
             return boxes, target, kind, closed

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from scenarios.cli import main
@@ -34,6 +35,26 @@ def test_traps_are_generated_for_any_arm_from_its_geometry(arm):
     for scenario in other:
         setup = build_flow(scenario)
         assert start_clearance(arm, setup.obstacles) >= 0.02
+
+
+@pytest.mark.parametrize("arm", ["panda", "ur5", "xarm7"])
+def test_trap_targets_sit_inside_the_arms_reach(arm):
+    from scenarios.traps import TARGET_REACH_SHARE, arm_reach
+
+    shoulder, reach = arm_reach(arm)
+    for scenario in generate("traps", 6, seed=11, robot=arm):
+        share = np.linalg.norm(np.asarray(scenario.targets[0].position) - shoulder) / reach
+        # the drawn share, give or take the wall's and the target's sideways offsets (<= 0.07 ell)
+        assert TARGET_REACH_SHARE[0] - 0.05 <= share <= TARGET_REACH_SHARE[1] + 0.05
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("arm", ["panda", "ur5", "xarm7"])
+def test_generated_traps_are_feasible_for_the_arms_body(arm):
+    from scenarios import planner
+
+    for scenario in generate("traps", 2, seed=4242, robot=arm):  # a symmetric and an asymmetric trap
+        assert planner.plan_scenario(scenario)["success"], scenario.name
 
 
 def test_methods_set_resolver_and_detour():
