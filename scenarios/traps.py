@@ -209,6 +209,23 @@ def traps(n: int, seed: int = 0, robot: str = "panda") -> list[Scenario]:
     return out
 
 
+def pick_methods(spec: str | None, known=METHODS) -> tuple[list[str], str | None]:
+    """The methods named in ``spec`` (comma-separated; ``None``: every one), in ``known``'s order.
+
+    Returns:
+        ``(methods, problem)``: ``problem`` names the unknown methods and the valid ones, else ``None``.
+
+    """
+    if spec is None:
+        return list(known), None
+    picked = [m.strip() for m in spec.split(",") if m.strip()]
+    unknown = [m for m in picked if m not in known]
+    if unknown or not picked:
+        listed = ", ".join(unknown) or "(none given)"
+        return [], f"--methods: unknown method(s) {listed}; valid: {', '.join(known)}"
+    return [m for m in known if m in picked], None
+
+
 def with_method(scenario: Scenario, method: str) -> Scenario:
     """``scenario`` set up for one of :data:`METHODS` (resolver, its parameters, the detour leaf)."""
     resolver, params, proposals = METHODS[method]

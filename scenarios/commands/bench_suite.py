@@ -45,6 +45,11 @@ def register(subparsers) -> None:
         "one row per method (ignores --resolver); meant for the traps and clutter suites",
     )
     parser.add_argument(
+        "--methods",
+        metavar="M,M",
+        help="with --compare: only these methods of scenarios.traps.METHODS, comma-separated (default: all)",
+    )
+    parser.add_argument(
         "--actuation",
         choices=("torque", "position"),
         help="drive every arm by exact torques (default) or position servos tracking the controller",
@@ -148,6 +153,7 @@ def run(args: argparse.Namespace) -> int:
     robot, problem = suite_robot(args)
     if problem:
         problems.append(problem)
+    methods = _methods(args, METHODS, problems)
     config, config_problems = read_config(args.config, load_robot(robot) if not problems else None)
     problems += config_problems
     faults = None
@@ -180,7 +186,7 @@ def run(args: argparse.Namespace) -> int:
     if args.compare:
         jobs = [
             job
-            for method in METHODS
+            for method in methods
             for job in make_jobs(
                 [with_config(with_method(s, method), config) for s in scenarios], args.name, args.seed, method
             )
@@ -279,6 +285,16 @@ def _bad(lines: list[str]) -> int:
     return EXIT_BAD_INPUT
 
 
+def _methods(args: argparse.Namespace, known, problems: list[str]) -> list[str]:
+    """The methods ``--compare`` runs (:func:`scenarios.traps.pick_methods`); problems go to ``problems``."""
+    from scenarios.traps import pick_methods
+
+    methods, problem = pick_methods(args.methods, known)
+    if problem or (args.methods is not None and not args.compare):
+        problems.append(problem or "--methods: only with --compare")
+    return methods
+
+
 def _compare(args: argparse.Namespace, scenarios, all_rows: list[dict]) -> int:
     """Every method of :data:`scenarios.traps.METHODS` on the same scenarios: a table (or JSON) of numbers."""
     from scenarios.output import jsonable
@@ -286,7 +302,7 @@ def _compare(args: argparse.Namespace, scenarios, all_rows: list[dict]) -> int:
     from scenarios.traps import METHODS
 
     table, outcomes = [], {}
-    for method in METHODS:
+    for method in _methods(args, METHODS, []):
         rows = sorted((r for r in all_rows if r["method"] == method), key=lambda r: r["index"])
         by_kind = {}
         for kind in ("symmetric", "asymmetric"):
