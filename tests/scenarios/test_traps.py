@@ -116,3 +116,15 @@ def test_a_generated_trap_the_deterministic_fails_and_wasserstein_solves(index):
     escaped = run_scenario(with_method(scenario, "wasserstein-sample")).metrics
     assert not stalled["success"] and stalled["collisions"] == 0
     assert escaped["success"] and escaped["collisions"] == 0
+
+
+def test_compare_runs_only_the_methods_asked_for(capsys):
+    from scenarios.traps import pick_methods
+
+    assert pick_methods(None) == (list(METHODS), None)
+    assert pick_methods("wasserstein-mode, deterministic") == (["deterministic", "wasserstein-mode"], None)
+    methods, problem = pick_methods("deterministic,sideways")
+    assert not methods and "sideways" in problem and "wasserstein-sample" in problem
+    assert main(["bench", "suite", "traps", "--n", "1", "--compare", "--methods", "sideways"]) == 2
+    assert main(["bench", "suite", "traps", "--n", "1", "--methods", "deterministic"]) == 2
+    assert "only with --compare" in capsys.readouterr().err
