@@ -105,12 +105,16 @@ def test_builtin_trap_accepts_wasserstein_parameters(tmp_path):
     assert main(["check", str(path)]) == 2
 
 
+#: (arm, trap index) pairs of seed 4242: a symmetric and an asymmetric trap per arm
+ESCAPES = [("panda", 1), ("panda", 2), ("ur5", 3), ("ur5", 4), ("xarm7", 1), ("xarm7", 4)]
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("index", [1, 2], ids=["asymmetric", "symmetric"])
-def test_a_generated_trap_the_deterministic_fails_and_wasserstein_solves(index):
+@pytest.mark.parametrize(("arm", "index"), ESCAPES, ids=[f"{a}-{i}" for a, i in ESCAPES])
+def test_a_generated_trap_the_deterministic_fails_and_wasserstein_solves(arm, index):
     from scenarios.runner import run_scenario
 
-    scenario = generate("traps", index + 1, seed=4242)[index]
+    scenario = generate("traps", index + 1, seed=4242, robot=arm)[index]
     assert scenario.tags[-1] == ("asymmetric" if index % 2 else "symmetric")
     stalled = run_scenario(with_method(scenario, "deterministic")).metrics
     escaped = run_scenario(with_method(scenario, "wasserstein-sample")).metrics
