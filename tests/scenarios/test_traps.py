@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from scenarios.cli import main
@@ -34,6 +35,26 @@ def test_traps_are_generated_for_any_arm_from_its_geometry(arm):
     for scenario in other:
         setup = build_flow(scenario)
         assert start_clearance(arm, setup.obstacles) >= 0.02
+
+
+@pytest.mark.parametrize("arm", ["panda", "ur5", "xarm7"])
+def test_trap_targets_sit_inside_the_arms_reach(arm):
+    from scenarios.traps import TARGET_REACH_SHARE, arm_reach
+
+    shoulder, reach = arm_reach(arm)
+    for scenario in generate("traps", 6, seed=11, robot=arm):
+        share = np.linalg.norm(np.asarray(scenario.targets[0].position) - shoulder) / reach
+        # the drawn share, give or take the wall's and the target's sideways offsets (<= 0.07 ell)
+        assert TARGET_REACH_SHARE[0] - 0.05 <= share <= TARGET_REACH_SHARE[1] + 0.05
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("arm", ["panda", "ur5", "xarm7"])
+def test_generated_traps_are_feasible_for_the_arms_body(arm):
+    from scenarios import planner
+
+    for scenario in generate("traps", 2, seed=4242, robot=arm):  # a symmetric and an asymmetric trap
+        assert planner.plan_scenario(scenario)["success"], scenario.name
 
 
 def test_methods_set_resolver_and_detour():
@@ -84,14 +105,30 @@ def test_builtin_trap_accepts_wasserstein_parameters(tmp_path):
     assert main(["check", str(path)]) == 2
 
 
+#: (arm, trap index) pairs of seed 4242: a symmetric and an asymmetric trap per arm
+ESCAPES = [("panda", 1), ("panda", 2), ("ur5", 3), ("ur5", 4), ("xarm7", 1), ("xarm7", 4)]
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("index", [1, 2], ids=["asymmetric", "symmetric"])
-def test_a_generated_trap_the_deterministic_fails_and_wasserstein_solves(index):
+@pytest.mark.parametrize(("arm", "index"), ESCAPES, ids=[f"{a}-{i}" for a, i in ESCAPES])
+def test_a_generated_trap_the_deterministic_fails_and_wasserstein_solves(arm, index):
     from scenarios.runner import run_scenario
 
-    scenario = generate("traps", index + 1, seed=4242)[index]
+    scenario = generate("traps", index + 1, seed=4242, robot=arm)[index]
     assert scenario.tags[-1] == ("asymmetric" if index % 2 else "symmetric")
     stalled = run_scenario(with_method(scenario, "deterministic")).metrics
     escaped = run_scenario(with_method(scenario, "wasserstein-sample")).metrics
     assert not stalled["success"] and stalled["collisions"] == 0
     assert escaped["success"] and escaped["collisions"] == 0
+
+
+def test_compare_runs_only_the_methods_asked_for(capsys):
+    from scenarios.traps import pick_methods
+
+    assert pick_methods(None) == (list(METHODS), None)
+    assert pick_methods("wasserstein-mode, deterministic") == (["deterministic", "wasserstein-mode"], None)
+    methods, problem = pick_methods("deterministic,sideways")
+    assert not methods and "sideways" in problem and "wasserstein-sample" in problem
+    assert main(["bench", "suite", "traps", "--n", "1", "--compare", "--methods", "sideways"]) == 2
+    assert main(["bench", "suite", "traps", "--n", "1", "--methods", "deterministic"]) == 2
+    assert "only with --compare" in capsys.readouterr().err
