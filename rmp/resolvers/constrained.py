@@ -153,6 +153,8 @@ class Constrained:
         lb, ub = self.bounds(problem.q, problem.v)
         M, f = problem.M, problem.f
         free = regularized_solve(M, f, self.metric_scale, self.ridge)  # raises on non-finite input
+        if self.brake_mps2 is None:  # the box only: no rows to build or check
+            return free if _inside(free, lb, ub) else self.solve_box(M, f, lb, ub)
         G, b = self.braking_rows(problem.leaves, problem.v)
         if _inside(free, lb, ub) and not violated(G, b, free, 1e-9):
             return free
