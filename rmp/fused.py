@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from rmp.algebra import Pullback
+from rmp.geometry import distance
 from rmp.kernels import fused as kernel
 from rmp.leaves.collision import CollisionAvoidance
 from rmp.leaves.cspace import CSpaceTarget
@@ -250,6 +251,24 @@ class Plan:
             self.segments[e] = (kind, floats, ints)
             self.packed[e] = self._edited(leaf)
         self.edits = EDITS[0]
+
+    def moved(self, leaf, index: int) -> None:
+        """Copy obstacle ``index`` of the fused collision ``leaf`` from its map into the program, in place.
+
+        After :meth:`rmp.maps.SphereObstacleDistance.replace_obstacle`: the obstacle's parameter row and
+        velocity are the only floats of the leaf's segment that change (the layout of :func:`_collision`).
+        """
+        e = next(k for k, fused in enumerate(self.fused) if fused is leaf)
+        m = leaf.map
+        obstacles = m.obstacles
+        floats, width = self.segments[e][1], distance.PARAMS
+        start = 2 + len(BARRIER_GAINS) + 4 * len(m._radii) + width * index
+        velocity = 2 + len(BARRIER_GAINS) + 4 * len(m._radii) + width * len(obstacles) + 3 * index
+        floats[start : start + width] = obstacles.params[index]
+        floats[velocity : velocity + 3] = obstacles.velocities[index]
+        fo = self.program[e, 1]
+        self.F[fo + start : fo + start + width] = obstacles.params[index]
+        self.F[fo + velocity : fo + velocity + 3] = obstacles.velocities[index]
 
     def pullback(self, kinematics, f: np.ndarray, A: np.ndarray) -> None:
         """Add every leaf's pullback at the kinematics' state into ``f``, ``A`` (the flow's order)."""

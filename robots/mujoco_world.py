@@ -151,6 +151,10 @@ def detect_contacts(model: mujoco.MjModel, data: mujoco.MjData) -> int:
     return data.ncon
 
 
+_IDENTITY = np.eye(3)
+_IDENTITY.setflags(write=False)
+
+
 def obstacle_pose(obstacle) -> tuple[np.ndarray, np.ndarray]:
     """Return the frame of a primitive: origin [m] (``obstacle.position``) and world-from-frame rotation.
 
@@ -164,7 +168,7 @@ def obstacle_pose(obstacle) -> tuple[np.ndarray, np.ndarray]:
     if isinstance(obstacle, Plane):
         return np.asarray(obstacle.position, float), rotation_z_to(obstacle.normal)
     if isinstance(obstacle, Sphere):
-        return np.asarray(obstacle.center, float), np.eye(3)
+        return np.asarray(obstacle.center, float), _IDENTITY
     if hasattr(obstacle, "field_query"):  # meshes and clouds are in world coordinates
         return np.zeros(3), np.eye(3)
     raise ObstacleError(

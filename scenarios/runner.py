@@ -22,8 +22,9 @@ ends then or at ``duration_s``; ``time_to_target_s`` is still the first arrival 
 ``final_position_error_m`` the error at the end. Ctrl-C stops it cleanly: :func:`run_scenario` returns what
 ran, with ``interrupted=True``.
 
-Before the loop, one step of a throwaway copy of the flow compiles the core's kernels if this is their first
-use (see :mod:`rmp.kernels`), so that compilation never counts in the step times or the real-time factor;
+Before the loop, a few ticks of a throwaway controller on a throwaway copy of the flow (and one true-clearance
+query) compile the kernels if this is their first use (see :mod:`rmp.kernels`), so that compilation never
+counts in the step times or the real-time factor;
 the cameras' offscreen OpenGL context is made before the loop too. The per-step bookkeeping is kept to
 writes into preallocated rows (static obstacles' positions are filled in once at the end) and the true
 clearance costs a few coal calls (the search is ordered by capsule bounds; the minimum is exact).
@@ -156,12 +157,22 @@ def _dominant(flow, q, v) -> str | None:
     return dominant if isinstance(dominant, str) or dominant is None else str(dominant)
 
 
-def _warm_up(scenario: Scenario, resolver: str | None, seed: int, setup: Setup) -> None:
-    """Step a fresh copy of the flow once at the start: compiles kernels on first use, no side effect."""
-    try:
-        build_flow(scenario, resolver=resolver, seed=seed).flow.step(setup.q0, np.zeros(setup.robot.nv))
-    except RmpError:
-        pass  # the real loop reports it
+#: controller ticks of the warm-up: the first samples the state, the next ones blend and step
+WARM_UP_TICKS = 3
+
+
+def _warm_up(scenario: Scenario, resolver: str | None, seed: int, setup: Setup, dt: float) -> None:
+    """Tick a controller on a fresh copy of the flow at the start: compiles kernels on first use.
+
+    No side effect on ``setup``: the copy, its controller and their state are thrown away.
+    """
+    from rmp.controller import Controller
+
+    controller = Controller(build_flow(scenario, resolver=resolver, seed=seed).flow, dt)
+    controller.reset(setup.q0)
+    zero = np.zeros(setup.robot.nv)
+    for k in range(WARM_UP_TICKS):
+        controller.update(setup.q0, zero, k * dt, now=k * dt)  # never raises; the real loop reports errors
 
 
 def run_scenario(
@@ -202,7 +213,6 @@ def run_scenario(
 
     seed = scenario.seed if seed is None else int(seed)
     setup = setup or build_flow(scenario, resolver=resolver, seed=seed)
-    _warm_up(scenario, resolver, seed, setup)
     np.random.seed(seed)
     robot, flow, goals = setup.robot, setup.flow, setup.goals
     duration_s = scenario.duration_s if duration is None else float(duration)
@@ -218,6 +228,8 @@ def run_scenario(
     sim.reset(setup.q0)
     truth, cameras = TrueClearance(robot, setup.obstacles), None
     dt = sim.control_dt
+    _warm_up(scenario, resolver, seed, setup, dt)
+    truth(setup.q0)  # its first call loads the bounds' kernel; the result is not kept
     controller = Controller(flow, dt)
     controller.reset(setup.q0)
     faults = scenario.faults
@@ -254,8 +266,8 @@ def run_scenario(
                     obstacles[i] = obstacles[i].moved(motion.position(t), velocity)
                     sim.set_obstacle(i, obstacles[i])
                     truth.move(i, obstacles[i])
-                if not scenario.cameras:
-                    collision_leaf.update(obstacles)
+                    if not scenario.cameras:  # one packed row rewritten, the same steps as a full update
+                        collision_leaf.move_obstacle(i, obstacles[i])
                 for proposal in (setup.detour_leaf, setup.body_detour_leaf):
                     if proposal is not None and not scenario.cameras:
                         proposal.update(obstacles)

@@ -241,7 +241,7 @@ class Simulator(ContactQueries):
         array = np.asarray(value, dtype=float)
         if array.shape != (size,):
             raise ShapeError(what, (size,), array.shape)
-        if not np.all(np.isfinite(array)):
+        if not _all_finite(array):
             raise NonFiniteError(f"{what} must be finite, got {array}")
         return array
 
@@ -273,7 +273,7 @@ class Simulator(ContactQueries):
             rotation = np.asarray(rotation, dtype=float)
             if rotation.shape != (3, 3):
                 raise ShapeError("rotation", (3, 3), rotation.shape)
-            if not np.all(np.isfinite(rotation)):
+            if not _all_finite(rotation.reshape(9)):
                 raise NonFiniteError(f"rotation must be finite, got {rotation}")
             self._data.mocap_quat[mocap] = matrix_to_quat(rotation)
         self._contacts = None

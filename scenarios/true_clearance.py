@@ -39,10 +39,15 @@ DEFAULT_EVERY = 10
 SKIP_MARGIN_M = 1e-5
 
 
+def coal_placement(obstacle) -> coal.Transform3s:
+    """The world placement of a sphere's, box's or capsule's coal geometry (:func:`obstacle_pose`)."""
+    position, rotation = obstacle_pose(obstacle)
+    return coal.Transform3s(np.asarray(rotation, float), np.asarray(position, float))
+
+
 def coal_obstacle(obstacle) -> tuple[coal.CollisionGeometry, coal.Transform3s]:
     """The coal geometry of an obstacle and its world placement."""
-    position, rotation = obstacle_pose(obstacle)
-    placement = coal.Transform3s(np.asarray(rotation, float), np.asarray(position, float))
+    placement = coal_placement(obstacle)
     if isinstance(obstacle, Sphere):
         return coal.Sphere(obstacle.radius), placement
     if isinstance(obstacle, Box):
@@ -115,8 +120,10 @@ class TrueClearance:
 
     def move(self, index: int, obstacle) -> None:
         """Pose obstacle ``index`` like ``obstacle`` (a moved primitive; the shape stays)."""
-        geometry, _ = self._obstacles[index]
-        self._obstacles[index] = (geometry, coal_obstacle(obstacle)[1])
+        if isinstance(obstacle, Plane):  # a half-space is built in world coordinates: a new one
+            self._obstacles[index] = coal_obstacle(obstacle)
+        else:
+            self._obstacles[index] = (self._obstacles[index][0], coal_placement(obstacle))
         self._place(index)
 
     def _pair_bounds(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -43,15 +43,20 @@ def pack(obstacles: Sequence[Primitive]) -> tuple[np.ndarray, np.ndarray]:
     kinds = np.array([KINDS[type(ob)] for ob in obstacles], dtype=np.int64)
     params = np.zeros((len(obstacles), PARAMS))
     for row, ob in zip(params, obstacles, strict=True):
-        if isinstance(ob, Sphere):
-            row[:4] = *ob.center, ob.radius
-        elif isinstance(ob, Capsule):
-            row[:7] = *ob.a, *ob.b, ob.radius
-        elif isinstance(ob, Box):
-            row[:] = *ob.center, *ob.half_extents, *ob.rotation.reshape(9)
-        else:
-            row[:4] = *ob.normal, ob.offset
+        pack_row(ob, row)
     return kinds, params
+
+
+def pack_row(ob: Primitive, row: np.ndarray) -> None:
+    """Write one primitive's parameter row into ``row`` (``PARAMS``,); unused entries are left as they are."""
+    if isinstance(ob, Sphere):
+        row[:4] = *ob.center, ob.radius
+    elif isinstance(ob, Capsule):
+        row[:7] = *ob.a, *ob.b, ob.radius
+    elif isinstance(ob, Box):
+        row[:] = *ob.center, *ob.half_extents, *ob.rotation.reshape(9)
+    else:
+        row[:4] = *ob.normal, ob.offset
 
 
 @inline

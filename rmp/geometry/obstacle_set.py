@@ -41,6 +41,25 @@ class ObstacleSet:
     def __len__(self) -> int:
         return len(self.obstacles)
 
+    def replace(self, index: int, obstacle: Primitive) -> bool:
+        """Put ``obstacle`` in place of obstacle ``index`` in the packed arrays, if it is of the same kind.
+
+        The arrays then hold what a new set with ``obstacle`` at ``index`` would hold, bit for bit.
+
+        Returns:
+            Whether it was done (``False``, nothing changed: ``index`` is out of range or the kinds differ).
+
+        """
+        if not 0 <= index < len(self.obstacles) or distance.KINDS.get(type(obstacle)) != self.kinds[index]:
+            return False
+        row = self.params[index]
+        row[:] = 0.0
+        distance.pack_row(obstacle, row)
+        self.velocities[index] = obstacle.velocity
+        self.obstacles[index] = obstacle
+        self.moving = bool(self.velocities.any())
+        return True
+
     def distances(self, p: np.ndarray) -> np.ndarray:
         """Signed distances (P, O) [m] of points ``p`` (P, 3) to every obstacle."""
         return distance.all_distances(np.ascontiguousarray(p, dtype=float), self.kinds, self.params)

@@ -7,6 +7,7 @@ copy at a new position; scenario code moves obstacles every control step that wa
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -18,7 +19,7 @@ def _vector(value, what: str, size: int = 3) -> np.ndarray:
     array = np.asarray(value, dtype=float)
     if array.shape != (size,):
         raise ShapeError(what, (size,), array.shape)
-    if not np.all(np.isfinite(array)):
+    if not (math.isfinite(array.dot(array)) or np.isfinite(array).all()):  # a finite square sum: all finite
         raise NonFiniteError(f"{what} must be finite, got {array}")
     array.setflags(write=False)
     return array

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from rmp.errors import InvalidGain
 from rmp.geometry.primitives import Primitive
 from rmp.kernels.jit import njit
 from rmp.leaves.base import Leaf
@@ -122,6 +123,29 @@ class CollisionAvoidance(DistancePolicy):
         rebuilds nothing.
         """
         self.map.set_obstacles(obstacles)
+
+    def move_obstacle(self, index: int, obstacle: Primitive) -> None:
+        """Replace obstacle ``index`` by ``obstacle``, typically ``leaf.obstacles[index].moved(p, v)``.
+
+        The same as :meth:`update` with the list that has ``obstacle`` at ``index``, and the same steps bit
+        for bit, but for a primitive of the same kind among primitives it writes one packed row in place (in
+        the flow's compiled program too) instead of repacking every obstacle: how to move tracked obstacles
+        at the control rate.
+
+        Raises:
+            rmp.errors.InvalidGain: if ``index`` is not an obstacle's index (the message gives the range).
+
+        """
+        count = len(self.map.all_obstacles)
+        if not 0 <= index < count:
+            raise InvalidGain(f"{self.name}: no obstacle {index}; valid indices: 0..{count - 1}")
+        if self.map.replace_obstacle(index, obstacle):
+            if self._source is not None:
+                self._source.moved(self, index)
+            return
+        obstacles = list(self.map.all_obstacles)
+        obstacles[index] = obstacle
+        self.update(obstacles)
 
     @property
     def obstacles(self) -> list:

@@ -66,6 +66,23 @@ class SphereObstacleDistance:
         self._size = len(self.obstacles) * len(getattr(self, "_radii", ()))
         self._has_fields = bool(fields)
 
+    def replace_obstacle(self, index: int, obstacle: Primitive) -> bool:
+        """Replace obstacle ``index`` by a primitive of the same kind, in place (e.g. a moved copy).
+
+        The same state as :meth:`set_obstacles` with the list that has ``obstacle`` at ``index``, without
+        rebuilding the packed arrays; it does not count as an edit (:data:`rmp.maps.EDITS`), so the caller
+        copies the obstacle into a compiled program that holds it (:meth:`rmp.fused.Plan.moved`).
+
+        Returns:
+            Whether it was done (``False``, nothing changed: meshes or clouds are among the obstacles,
+            ``index`` is out of range or the kinds differ).
+
+        """
+        if self._has_fields or not self.obstacles.replace(index, obstacle):
+            return False
+        self.all_obstacles[index] = obstacle
+        return True
+
     def bind(self, kinematics: Kinematics) -> None:
         """Attach the sphere centres to their parent joints."""
         self._joints, self._offsets = kinematics.attach(self.spheres.frame_ids, self.spheres.centers)

@@ -44,3 +44,22 @@ def test_true_clearance_matches_mujoco(robot_name):
         compared += 1
     assert compared >= 6
     assert TrueClearance(robot, [])(robot.home) == np.inf
+
+
+@pytest.mark.parametrize("robot_name", ["panda", "ur5"])
+def test_moved_obstacles_give_the_clearance_of_a_fresh_measure(robot_name):
+    robot = load_robot(robot_name)
+    obstacles = [
+        rmp.Box([0.42, -0.16, 0.25], [0.04, 0.04, 0.25]),
+        rmp.Sphere([0.1, 0.45, 0.5], 0.08),
+        rmp.Capsule([0.3, 0.3, 0.2], [0.3, 0.3, 0.6], 0.04),
+        rmp.Plane([0.0, 0.0, 1.0], -0.3),
+    ]
+    truth = TrueClearance(robot, obstacles)
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        index = int(rng.integers(len(obstacles)))
+        obstacles[index] = obstacles[index].moved(obstacles[index].position + rng.uniform(-0.15, 0.15, 3))
+        truth.move(index, obstacles[index])
+        q = random_state(robot, rng)[0]
+        assert truth(q) == pytest.approx(TrueClearance(robot, obstacles)(q), abs=1e-12)
