@@ -17,9 +17,13 @@ values of the last :meth:`rmp.Flow.step`.
 
 from __future__ import annotations
 
+import functools
+import os
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 
-from rmp.errors import BatchError, NonFiniteError, ShapeError, SingularError
+from rmp.errors import BatchError, InvalidGain, NonFiniteError, ShapeError, SingularError
 from rmp.fused import fusible_kinds
 from rmp.kernels import fused as kernel
 from rmp.kernels import solve
@@ -30,10 +34,17 @@ from rmp.resolvers.deterministic import Deterministic
 
 #: resolvers whose flows batch
 BATCH_RESOLVERS = (Deterministic, Constrained)
+#: the fewest states a thread of :func:`step_batch` gets by default (fewer do not pay for the hand-off)
+ROWS_PER_THREAD = 16
 
 
-def step_batch(flow, Q, V) -> np.ndarray:
+def step_batch(flow, Q, V, threads: int | None = 1) -> np.ndarray:
     """Joint accelerations ``(B, nv)`` [rad/s^2] of ``flow`` at the states ``Q`` (B, nq), ``V`` (B, nv).
+
+    ``threads`` chunks of consecutive states run at once (the compiled kernel releases the GIL); ``None``
+    takes one per available core, with at least :data:`ROWS_PER_THREAD` states each. Every state's arithmetic
+    is the same whatever the split, so the result is too, bit for bit. One thread is the default: processes
+    that already fill the cores (one sweep worker per core) gain nothing from more.
 
     Raises:
         rmp.errors.ShapeError: if ``Q`` or ``V`` has the wrong shape.
@@ -41,6 +52,7 @@ def step_batch(flow, Q, V) -> np.ndarray:
         rmp.errors.SingularError: if a state's root metric cannot be inverted.
         rmp.errors.InfeasibleError: if a constrained state's QP has no solution.
         rmp.errors.BatchError: if a leaf, the resolver or the robot cannot batch.
+        rmp.errors.InvalidGain: if ``threads`` is not a positive integer or ``None``.
 
     """
     kinematics = flow.kinematics
@@ -70,6 +82,7 @@ def step_batch(flow, Q, V) -> np.ndarray:
             f"robot {flow.robot.name!r} cannot batch: only chains of 1-DoF revolute or prismatic joints do"
         )
     B = Q.shape[0]
+    workers = _threads(threads, B)
     qdd = np.empty((B, nv))
     if B == 0:
         return qdd
@@ -81,10 +94,19 @@ def step_batch(flow, Q, V) -> np.ndarray:
         settings = (resolver.metric_scale, resolver.ridge, resolver.max_accel)
     else:
         settings = (resolver.metric_scale, resolver.ridge, np.inf)
-    status, fs, As = kernel.batch_step(
-        Q, V, *chain, kinematics.supports, plan.program, plan.F, plan.I, np.zeros_like(plan.out),
-        np.zeros_like(plan.pairs), *settings, qdd,
-    )  # fmt: skip
+
+    def rows(lo: int, hi: int):
+        return kernel.batch_step(
+            Q[lo:hi], V[lo:hi], *chain, kinematics.supports, plan.program, plan.F, plan.I,
+            np.zeros_like(plan.out), np.zeros_like(plan.pairs), *settings, qdd[lo:hi],
+        )  # fmt: skip
+
+    parts = _split(B, workers)
+    if len(parts) == 1:
+        status, fs, As = rows(0, B)
+    else:  # the kernel releases the GIL: the chunks run on as many cores at once
+        done = list(_pool(len(parts)).map(lambda part: rows(*part), parts))
+        status, fs, As = (np.concatenate(arrays) for arrays in zip(*done, strict=True))
     bad = np.flatnonzero(status != solve.OK)
     if bad.size:
         _raise(int(status[bad[0]]), int(bad[0]), resolver.ridge)
@@ -95,6 +117,34 @@ def step_batch(flow, Q, V) -> np.ndarray:
         for b in np.flatnonzero(~((lb <= qdd) & (qdd <= ub)).all(axis=1)).tolist():
             qdd[b] = resolver.solve_box(As[b], fs[b], lb[b], ub[b])
     return qdd
+
+
+def _threads(threads: int | None, B: int) -> int:
+    """The number of threads for ``B`` states: ``threads`` (at most ``B``), or for ``None`` one per core."""
+    if threads is None:
+        return max(1, min(available_cores(), B // ROWS_PER_THREAD))
+    if isinstance(threads, bool) or not isinstance(threads, int | np.integer) or threads < 1:
+        raise InvalidGain(f"threads must be a positive integer or None (one per core), got {threads!r}")
+    return int(min(threads, max(B, 1)))
+
+
+def available_cores() -> int:
+    """The cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def _split(B: int, parts: int) -> list[tuple[int, int]]:
+    """``parts`` contiguous row ranges ``(lo, hi)`` covering ``0..B``, sizes differing by at most one."""
+    edges = [B * k // parts for k in range(parts + 1)]
+    return [(edges[k], edges[k + 1]) for k in range(parts)]
+
+
+@functools.cache
+def _pool(workers: int) -> ThreadPoolExecutor:
+    return ThreadPoolExecutor(max_workers=workers, thread_name_prefix="rmp-batch")
 
 
 def _tiled(resolver: Constrained, B: int):

@@ -135,20 +135,23 @@ class Flow:
         self.last_qdd = qdd
         return qdd
 
-    def step_batch(self, Q: np.ndarray, V: np.ndarray) -> np.ndarray:
+    def step_batch(self, Q: np.ndarray, V: np.ndarray, threads: int | None = 1) -> np.ndarray:
         """Return the joint accelerations ``(B, nv)`` [rad/s^2] at ``B`` states ``Q`` (B, nq), ``V`` (B, nv).
 
-        Row ``b`` equals ``step(Q[b], V[b])`` to 1e-12, several times faster per state (one compiled call);
-        the flow's per-step state (``leaf.last``, ``last_qdd``) is left as it was. Built-in leaves and the
-        deterministic and constrained resolvers batch; see :mod:`rmp.batch`.
+        Row ``b`` equals ``step(Q[b], V[b])`` to 1e-12, several times faster per state (compiled calls on
+        ``threads`` chunks of states at once; ``None``: one per core, at least 16 states each; the same
+        result bit for bit whatever the split); the flow's per-step state (``leaf.last``, ``last_qdd``) is
+        left as it was. Built-in leaves and the deterministic and constrained resolvers batch; see
+        :mod:`rmp.batch`.
 
         Raises:
             rmp.errors.BatchError: if a leaf, the resolver or the robot cannot batch (the message lists what
                 can).
+            rmp.errors.InvalidGain: if ``threads`` is not a positive integer or ``None``.
             rmp.errors.ShapeError, rmp.errors.NonFiniteError, rmp.errors.SingularError: as :meth:`step`.
 
         """
-        return step_batch(self, Q, V)
+        return step_batch(self, Q, V, threads)
 
     def evaluate(self, q: np.ndarray, v: np.ndarray) -> FlowReport:
         """Per-leaf pulled-back ``(f_i, M_i)``, each leaf's own resolve where defined, and the command.

@@ -91,6 +91,13 @@ class ObstacleMotion:
         points = np.vstack([start, np.asarray(motion.waypoints, dtype=float)])
         return cls(points, None, float(motion.speed_mps), motion.loop)
 
+    def __post_init__(self):
+        segments = np.diff(self.points, axis=0)  # the polyline's pieces, measured once
+        lengths = np.linalg.norm(segments, axis=1)
+        object.__setattr__(self, "_segments", segments)
+        object.__setattr__(self, "_lengths", lengths)
+        object.__setattr__(self, "_total", float(lengths.sum()))
+
     def position(self, t: float) -> np.ndarray:
         """Return the reference point at time ``t`` [s]."""
         if self.constant_velocity is not None:
@@ -103,10 +110,14 @@ class ObstacleMotion:
             return self.constant_velocity.copy()
         return self._along(t)[1]
 
+    def state(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """``(position(t), velocity(t))`` in one evaluation."""
+        if self.constant_velocity is not None:
+            return self.points[0] + self.constant_velocity * t, self.constant_velocity.copy()
+        return self._along(t)
+
     def _along(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        segments = np.diff(self.points, axis=0)
-        lengths = np.linalg.norm(segments, axis=1)
-        total = float(lengths.sum())
+        segments, lengths, total = self._segments, self._lengths, self._total
         if total < 1e-12:
             return self.points[0].copy(), np.zeros(3)
         s, sign = self.speed_mps * max(t, 0.0), 1.0

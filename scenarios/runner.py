@@ -262,8 +262,8 @@ def run_scenario(
             t = k * dt
             if setup.motions:
                 for i, motion in setup.motions.items():
-                    velocity = np.zeros(3) if faults.blind else motion.velocity(t)
-                    obstacles[i] = obstacles[i].moved(motion.position(t), velocity)
+                    centre, velocity = motion.state(t)
+                    obstacles[i] = obstacles[i].moved(centre, np.zeros(3) if faults.blind else velocity)
                     sim.set_obstacle(i, obstacles[i])
                     truth.move(i, obstacles[i])
                     if not scenario.cameras:  # one packed row rewritten, the same steps as a full update

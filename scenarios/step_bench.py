@@ -15,7 +15,8 @@ Cases:
   :class:`rmp.Wasserstein` with K samples (the ``samples`` key of those rows holds K, ``obstacles`` is 5);
 - ``batch``: :meth:`rmp.Flow.step_batch` on the ``reach_avoid`` flow (5 obstacles, each resolver that
   batches) for B = 1, 16, 64, 256 states per call: the ``batch`` key holds B, the times are per state, and
-  ``speedup`` is the single-step median over the per-state median;
+  ``speedup`` is the single-step median over the per-state median; ``batch_threads`` the same for B = 16,
+  64, 256 with one thread per available core (``threads=None``);
 - ``self_collision``: ``reach`` + self-collision avoidance (every SRDF-allowed link pair of the Panda; the
   culled coal map, :class:`rmp.maps.CulledPairDistance`) at the states near home;
   ``self_collision_near`` the same at seeded states where at least one link pair is within the leaf's
@@ -195,13 +196,16 @@ def batch_rows(robot, resolvers: Iterable[str], calls: int):
     for name in resolvers:
         flow = reach_flow(robot, RESOLVER_FACTORIES[name](), 5)
         single = time_calls(lambda i, f=flow: f.step(qs[i % n], vs[i % n]), calls)[0]
-        for size in BATCH_SIZES:
-            Q, V = qs[:size], vs[:size]
-            median, p90 = time_calls(
-                lambda i, f=flow, a=Q, b=V: f.step_batch(a, b), max(calls // size, 20), 20
-            )
-            per_state = median / size
-            yield BenchRow("batch", name, 5, per_state, p90 / size, batch=size, speedup=single / per_state)
+        for case, threads in (("batch", 1), ("batch_threads", None)):
+            for size in BATCH_SIZES if threads == 1 else BATCH_SIZES[1:]:
+                Q, V = qs[:size], vs[:size]
+                median, p90 = time_calls(
+                    lambda i, f=flow, a=Q, b=V, t=threads: f.step_batch(a, b, threads=t),
+                    max(calls // size, 20),
+                    20,
+                )
+                per_state = median / size
+                yield BenchRow(case, name, 5, per_state, p90 / size, batch=size, speedup=single / per_state)
 
 
 SUITE_METHODS = ("wasserstein-sample", "wasserstein-sample-body")

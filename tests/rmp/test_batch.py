@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import rmp
-from rmp.errors import BatchError, NonFiniteError, ShapeError
+from rmp.errors import BatchError, InvalidGain, NonFiniteError, ShapeError
 from robots.paths import share_dir
 from tests.robots.conftest import load_quietly, ur5_urdf
 
@@ -88,6 +88,37 @@ def test_batch_equals_single_steps_property(panda, seed, count, spread, obstacle
     flow = _flow(panda, rmp.Deterministic(), _obstacles(seed, obstacles)[: obstacles + 1])
     Q, V = _states(panda, count, seed, spread)
     _assert_batch_equals_steps(flow, Q, V)
+
+
+@pytest.mark.parametrize("resolver", ["deterministic", "constrained"])
+@pytest.mark.parametrize("arm", ["panda", "ur5_by_path"])
+def test_threads_split_the_states_and_give_the_same_bits(request, arm, resolver):
+    robot = request.getfixturevalue(arm)
+    made = rmp.Deterministic() if resolver == "deterministic" else rmp.Constrained(dt=0.002)
+    flow = _flow(robot, made, _obstacles(6))
+    Q, V = _states(robot, 67, 7, spread=1.5)
+    one = flow.step_batch(Q, V, threads=1)
+    for threads in (2, 3, 5, None):
+        np.testing.assert_array_equal(flow.step_batch(Q, V, threads=threads), one)
+    np.testing.assert_array_equal(flow.step_batch(Q[:3], V[:3], threads=8), one[:3])  # more threads than rows
+    _assert_batch_equals_steps(flow, Q, V)
+
+
+def test_a_failed_state_is_named_by_its_row_whichever_thread_had_it(panda):
+    flow = _flow(panda, rmp.Deterministic(), _obstacles(4))
+    Q, V = _states(panda, 40, 8)
+    V[30] = 1e200  # finite, but its forces overflow: the second thread's rows hold it
+    with pytest.raises(NonFiniteError, match="state 30"):
+        flow.step_batch(Q, V, threads=2)
+    with pytest.raises(NonFiniteError, match="state 30"):
+        flow.step_batch(Q, V, threads=1)
+
+
+@pytest.mark.parametrize("threads", [0, -1, 1.5, True, "2"])
+def test_bad_thread_counts_are_refused(panda, threads):
+    flow = _flow(panda, rmp.Deterministic(), _obstacles(2))
+    with pytest.raises(InvalidGain, match="positive integer or None"):
+        flow.step_batch(*_states(panda, 4, 9), threads=threads)
 
 
 def test_batch_leaves_the_flow_state_as_it_was(panda):

@@ -21,7 +21,7 @@ def test_bench_step_json_lists_every_case(capsys):
     base = {"case", "resolver", "obstacles", "median_us", "p90_us"}
     for row in rows:  # the Wasserstein rows name their sample count in a key of its own, batch rows B
         extra = {"samples"} if row["resolver"] == "wasserstein" else set()
-        extra = {"batch", "speedup"} if row["case"] == "batch" else extra
+        extra = {"batch", "speedup"} if row["case"].startswith("batch") else extra
         assert set(row) == base | extra, row
     assert all(row["median_us"] > 0 and row["p90_us"] >= row["median_us"] for row in rows)
     cases = {(row["case"], row["resolver"], row["obstacles"]) for row in rows}
@@ -38,6 +38,8 @@ def test_bench_step_json_lists_every_case(capsys):
     assert {(f"wasserstein_{s}", 5, k) for s in STOCHASTIC_COUNTS for k in SAMPLE_COUNTS} == stochastic
     batch = {(row["resolver"], row["batch"]) for row in rows if row["case"] == "batch"}
     assert {(r, b) for r in ("deterministic", "constrained") for b in BATCH_SIZES} == batch
+    threads = {(row["resolver"], row["batch"]) for row in rows if row["case"] == "batch_threads"}
+    assert {(r, b) for r in ("deterministic", "constrained") for b in BATCH_SIZES[1:]} == threads
     suite = {(row["case"], row["samples"]) for row in rows if row["case"].startswith("suite_")}
     assert {(f"suite_{m}", 32) for m in SUITE_METHODS} == suite
     assert {(case, "deterministic", 0) for case in SELF_COLLISION_CASES} <= cases

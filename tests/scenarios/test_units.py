@@ -46,6 +46,18 @@ def test_waypoint_motion_loops_back_and_forth():
 
 
 @settings(max_examples=60, deadline=None)
+@given(st.floats(0, 20), st.floats(0.05, 2.0), st.booleans())
+def test_state_is_position_and_velocity_in_one(t, speed, loop):
+    for motion in (
+        ObstacleMotion.of(_sphere({"waypoints": [[1, 0, 1], [1, 1, 0]], "speed_mps": speed, "loop": loop})),
+        ObstacleMotion.of(_sphere({"velocity": [speed, -0.2, 0.0]})),
+    ):
+        position, velocity = motion.state(t)
+        np.testing.assert_array_equal(position, motion.position(t))
+        np.testing.assert_array_equal(velocity, motion.velocity(t))
+
+
+@settings(max_examples=60, deadline=None)
 @given(st.floats(0, 20), st.floats(0.05, 2.0))
 def test_waypoint_speed_is_bounded(t, speed):
     motion = ObstacleMotion.of(
