@@ -190,6 +190,8 @@ class Controller:
         """
         q_m, v_m, t_m = self._sample(q_measured, v_measured, t)
         now = self._clock(t_m, now)
+        if self._usual(t_m, now):
+            return self._advance(q_m, v_m, t_m, now)
         h = self._integrate(now)
         self._remember(now)
         if t_m is None:
@@ -209,6 +211,10 @@ class Controller:
                 self._blend(q_m, v_m, t_m, h)
         if self._braking:
             return self._brake("braking", now)
+        return self._resolve(now)
+
+    def _resolve(self, now: float) -> Command:
+        """Step the flow at the reference and hand out the command (brake if the flow raises)."""
         try:
             a = self.flow.step(self._q, self._v)
         except RmpError as failure:
@@ -216,6 +222,27 @@ class Controller:
                 self.error = f"{type(failure).__name__}: {failure}"
             return self._brake("invalid", now)
         return self._command(a, now, "ok")
+
+    def _usual(self, t_m: float | None, now: float) -> bool:
+        """Whether this tick is the usual one: a fresh, recent sample for a synced, running reference."""
+        return (
+            t_m is not None
+            and self._t is not None
+            and self._synced
+            and not self._braking
+            and (self._t_sample is None or t_m > self._t_sample)
+            and now - t_m <= self.max_age_s
+        )
+
+    def _advance(self, q_m: np.ndarray, v_m: np.ndarray, t_m: float, now: float) -> Command:
+        """The usual tick in one compiled call: the same steps, in the same order, as the general path."""
+        h = min(max(now - self._t, 0.0), self.max_step_s)
+        self._count, ordered = reference.advance(
+            now, h, self._q, self._v, self._a, self._past_t, self._past_q, self._past_v, self._count,
+            int(self._ordered), q_m, v_m, t_m + 1e-9 * self.dt, self._beta(h),
+        )  # fmt: skip
+        self._t, self._t_sample, self._ordered = now, t_m, bool(ordered)
+        return self._resolve(now)
 
     def _sample(self, q, v, t):
         """The sample as float arrays and time, or ``(None, None, None)`` if it is malformed."""
@@ -277,12 +304,15 @@ class Controller:
 
     def _blend(self, q_m: np.ndarray, v_m: np.ndarray, t: float, h: float) -> None:
         row = reference.past_row(self._past_t, self._count, self._ordered, t + 1e-9 * self.dt)
-        if self.blend_s == 0.0:
-            beta = 1.0
-        else:
-            beta = 1.0 - math.exp(-h / self.blend_s) if h > 0.0 else 0.0
+        beta = self._beta(h)
         if beta > 0.0:
             reference.blend(self._q, self._v, q_m, v_m, row, beta, self._past_q, self._past_v, self._count)
+
+    def _beta(self, h: float) -> float:
+        """The share of the gap to the measurement a blend over ``h`` [s] closes."""
+        if self.blend_s == 0.0:
+            return 1.0
+        return 1.0 - math.exp(-h / self.blend_s) if h > 0.0 else 0.0
 
     def _command(self, a: np.ndarray, now: float, status: Status) -> Command:
         """Store ``a`` as the reference's acceleration and hand out the next tick's (clipped) targets."""

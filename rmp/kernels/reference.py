@@ -8,7 +8,8 @@ did, so the reference and the commands are the same bit for bit:
 - :func:`past_row`: the row of the stored reference at the latest tick not after ``t``;
 - :func:`blend`: ``x_r <- x_r + beta (x_m - x_then)`` for ``x = q, v``, and the same shift of the stored
   rows (so that no innovation is counted twice);
-- :func:`command`: ``v = v_r + dt a``, ``q = q_r + dt v``, clipped like ``np.minimum(np.maximum(.))``.
+- :func:`command`: ``v = v_r + dt a``, ``q = q_r + dt v``, clipped like ``np.minimum(np.maximum(.))``;
+- :func:`advance`: the first four in one call, for the usual tick (a fresh sample of a synced reference).
 """
 
 from __future__ import annotations
@@ -114,3 +115,22 @@ def command(q, v, a, dt, q_min, q_max, v_low, v_max):
         x = x if (x >= v_low[i] or x != x) else v_low[i]
         v_next[i] = x if (x <= v_max[i] or x != x) else v_max[i]
     return acc, out, q_next, v_next
+
+
+@njit
+def advance(now, h, q, v, a, past_t, past_q, past_v, count, ordered, q_m, v_m, limit, beta):
+    """A tick on a fresh sample in one call: :func:`integrate`, :func:`remember`, :func:`blend`.
+
+    Integrates over ``h`` [s], stores the reference at ``now``, then (if ``beta > 0``) blends toward
+    ``(q_m, v_m)`` from the row :func:`past_row` finds for ``limit``.
+
+    Returns:
+        ``(count, ordered)`` as :func:`remember`.
+
+    """
+    integrate(q, v, a, h)
+    count, ordered = remember(now, q, v, past_t, past_q, past_v, count, ordered)
+    if beta > 0.0:
+        row = past_row(past_t, count, ordered, limit)
+        blend(q, v, q_m, v_m, row, beta, past_q, past_v, count)
+    return count, ordered
