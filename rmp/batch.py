@@ -18,6 +18,7 @@ values of the last :meth:`rmp.Flow.step`.
 from __future__ import annotations
 
 import functools
+import itertools
 import os
 from concurrent.futures import ThreadPoolExecutor
 
@@ -34,8 +35,10 @@ from rmp.resolvers.deterministic import Deterministic
 
 #: resolvers whose flows batch
 BATCH_RESOLVERS = (Deterministic, Constrained)
-#: the fewest states a thread of :func:`step_batch` gets by default (fewer do not pay for the hand-off)
+#: with ``threads=None``, one thread per this many states at most (fewer do not pay for the hand-off)
 ROWS_PER_THREAD = 16
+#: states per compiled call when several threads share a batch
+BLOCK_ROWS = 8
 
 
 def step_batch(flow, Q, V, threads: int | None = 1) -> np.ndarray:
@@ -101,12 +104,10 @@ def step_batch(flow, Q, V, threads: int | None = 1) -> np.ndarray:
             np.zeros_like(plan.out), np.zeros_like(plan.pairs), *settings, qdd[lo:hi],
         )  # fmt: skip
 
-    parts = _split(B, workers)
-    if len(parts) == 1:
+    if workers == 1:
         status, fs, As = rows(0, B)
-    else:  # the kernel releases the GIL: the chunks run on as many cores at once
-        done = list(_pool(len(parts)).map(lambda part: rows(*part), parts))
-        status, fs, As = (np.concatenate(arrays) for arrays in zip(*done, strict=True))
+    else:
+        status, fs, As = _in_threads(rows, B, workers)
     bad = np.flatnonzero(status != solve.OK)
     if bad.size:
         _raise(int(status[bad[0]]), int(bad[0]), resolver.ridge)
@@ -136,10 +137,27 @@ def available_cores() -> int:
         return os.cpu_count() or 1
 
 
-def _split(B: int, parts: int) -> list[tuple[int, int]]:
-    """``parts`` contiguous row ranges ``(lo, hi)`` covering ``0..B``, sizes differing by at most one."""
-    edges = [B * k // parts for k in range(parts + 1)]
-    return [(edges[k], edges[k + 1]) for k in range(parts)]
+def _in_threads(rows, B: int, workers: int):
+    """``rows(lo, hi)`` over blocks of :data:`BLOCK_ROWS` states on ``workers`` threads; outputs in row order.
+
+    The calling thread and ``workers - 1`` pool threads take the blocks in turn (the kernel releases the
+    GIL): a thread that starts late takes fewer, so a slow wake-up never holds the call back.
+    """
+    blocks = [(lo, min(lo + BLOCK_ROWS, B)) for lo in range(0, B, BLOCK_ROWS)]
+    done: list = [None] * len(blocks)
+    taken = itertools.count()  # next() on a count is atomic under the GIL
+
+    def work() -> None:
+        for k in iter(taken.__next__, None):
+            if k >= len(blocks):
+                return
+            done[k] = rows(*blocks[k])
+
+    helpers = [_pool(workers - 1).submit(work) for _ in range(workers - 1)]
+    work()
+    for helper in helpers:
+        helper.result()
+    return (np.concatenate(arrays) for arrays in zip(*done, strict=True))
 
 
 @functools.cache
