@@ -71,13 +71,14 @@ def test_human_summary(short, capsys):
 
 def test_ctrl_c_writes_what_ran_and_exits_130(short, tmp_path, monkeypatch, capsys):
     import rmp
+    from scenarios.runner import WARM_UP_TICKS
 
     calls = {"n": 0}
     original = rmp.Flow.step
 
     def interrupted_step(self, q, v):
         calls["n"] += 1
-        if calls["n"] > 26:  # the runner's warm-up step, then 25 control steps
+        if calls["n"] > WARM_UP_TICKS + 25:  # the runner's warm-up ticks step too, then 25 control steps
             raise KeyboardInterrupt
         return original(self, q, v)
 
