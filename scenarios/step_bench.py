@@ -24,7 +24,7 @@ Cases:
   cost is the row minus ``reach``;
 - ``suite_METHOD``: the flow the trap and clutter suites run for a Wasserstein method of
   :data:`scenarios.traps.METHODS` (every leaf of the scenario and its proposal leaves) on a trap scenario,
-  from states near the wall where the proposals are active (``samples`` holds K, ``obstacles`` the trap's
+  from states near the wall where a proposal leaf is active (``samples`` holds K, ``obstacles`` the trap's
   obstacle count).
 
 States are drawn once (seeded) around the home pose, and each timed call steps through them, so caches see
@@ -204,14 +204,14 @@ def batch_rows(robot, resolvers: Iterable[str], calls: int):
             yield BenchRow("batch", name, 5, per_state, p90 / size, batch=size, speedup=single / per_state)
 
 
-SUITE_METHODS = ("wasserstein-sample", "wasserstein-sample-body")
+SUITE_METHODS = ("wasserstein-sample", "wasserstein-sample-body", "wasserstein-sample-4way-body")
 
 
 def suite_flow(method: str):
     """The flow of trap scenario 0 (seed 0, Panda) for ``method``, states where it is active, its obstacles.
 
-    The states are those where the tool detour proposes (the tool driven toward the wall by the flow itself,
-    from home); the home state when it never does.
+    The states are those where a proposal leaf (the tool's or the body's detour) proposes (the tool driven
+    toward the wall by the flow itself, from home); the home state when none ever does.
     """
     from scenarios.build import build_flow
     from scenarios.suite import generate
@@ -222,7 +222,8 @@ def suite_flow(method: str):
     q, v, qs, vs = robot.home.copy(), np.zeros(robot.nv), [], []
     for _ in range(4000):
         qdd = flow.step(q, v)
-        if setup.detour_leaf.last is not None and setup.detour_leaf.last.distribution is not None:
+        proposals = [leaf for leaf in (setup.detour_leaf, setup.body_detour_leaf) if leaf is not None]
+        if any(leaf.last is not None and leaf.last.distribution is not None for leaf in proposals):
             qs.append(q.copy())
             vs.append(v.copy())
             if len(qs) == 64:

@@ -18,8 +18,9 @@ control spheres at the start is drawn again. Whether a collision-free way exists
 :data:`METHODS` are the ways of resolving them that ``rmp bench suite traps --compare`` reports: the
 deterministic resolver; the same exploration (the :class:`~rmp.leaves.Detour` leaf's bimodal proposal) sampled
 once per step with no barycenter; a deterministic detour that always turns the same way; the Wasserstein
-resolver with each output rule; and two variants of the proposals: the tool's four ways (over and under too)
-and the body points' proposals (:class:`~rmp.leaves.BodyDetour`).
+resolver with each output rule; and variants of the proposals: the tool's four ways (over and under too),
+the body points' proposals (:class:`~rmp.leaves.BodyDetour`), and both together
+(``wasserstein-sample-4way-body``).
 """
 
 from __future__ import annotations
@@ -48,6 +49,11 @@ METHODS: dict[str, tuple[str, dict, dict | None]] = {
         "wasserstein",
         {"output": "sample"},
         {"detour_rmp": {}, "body_detour_rmp": {"ways": 2}},
+    ),
+    "wasserstein-sample-4way-body": (
+        "wasserstein",
+        {"output": "sample"},
+        {"detour_rmp": {"ways": 4}, "body_detour_rmp": {"ways": 2}},
     ),
 }
 

@@ -15,8 +15,10 @@ from rmp.distributions import Samples
 from rmp.errors import InvalidGain, ShapeError
 from rmp.geometry.obstacle_set import ObstacleSet
 from rmp.geometry.primitives import Primitive
-from rmp.leaves.base import Leaf
+from rmp.kinematics import Kinematics
+from rmp.leaves.base import Leaf, LeafTerms
 from rmp.leaves.proposals import blocked, open_ways, ways_around
+from rmp.maps.base import TaskState
 from rmp.maps.stacked_points import StackedPoints
 
 
@@ -57,6 +59,9 @@ class BodyDetour(Leaf):
       (``mu = metric_scalar``) and ``0`` otherwise (the leaf says nothing about the other points).
 
     The policy returns ``None`` (the leaf is off) when no point is engaged or no way is open for all of them.
+    In a flow step the leaf's task keeps only the ``3E`` rows of its ``E`` engaged points (:meth:`evaluate`):
+    the other rows carry a zero metric, so the pullback is the same and the resolver works in ``3E``
+    dimensions rather than ``3P``.
     """
 
     name = "body_detour_rmp"
@@ -93,6 +98,7 @@ class BodyDetour(Leaf):
             raise InvalidGain(
                 f"{self.name}: ways must be 2 (left, right) or 4 (and over, under); got {self.ways!r}"
             )
+        self.ways = int(self.ways)
         self.up = np.asarray(up, dtype=float)
         self.rng = np.random.default_rng(seed)
         self.set_target(target)
@@ -118,13 +124,46 @@ class BodyDetour(Leaf):
         self.obstacles = ObstacleSet(obstacles)
 
     def policy(self, x: np.ndarray, xd: np.ndarray):
-        """Samples around the ways open for every engaged point, or ``None``."""
+        """Samples around the ways open for every engaged point (all ``3P`` coordinates), or ``None``."""
+        out = self._engaged_policy(x, xd)
+        if out is None:
+            return None
+        samples, M, rows = out
+        P3, K = x.shape[0], samples.y.shape[0]
+        y, full = np.zeros((K, P3)), np.zeros((P3, P3))
+        y[:, rows] = samples.y
+        full[np.ix_(rows, rows)] = M
+        return Samples(y, samples.labels), full
+
+    def evaluate(self, kinematics: Kinematics) -> LeafTerms:
+        """The task state and the policy, restricted to the coordinates of the engaged points.
+
+        The other points' rows carry a zero metric (:meth:`policy`), so leaving them out of the task changes
+        no pulled-back force or metric; it keeps the leaf's dimension, and the resolver's cost, to ``3E``
+        for ``E`` engaged points instead of ``3P``.
+        """
+        task = self._task(kinematics)
+        out = self._engaged_policy(task.x[0], task.xd[0]) if task.x.shape[1] else None
+        if out is None:
+            terms = self._inactive(task)
+        else:
+            samples, M, rows = out
+            sub = TaskState(task.x[:, rows], task.xd[:, rows], task.J[:, rows], task.Jdv[:, rows])
+            terms = self._stochastic(sub, (samples, M), 1, len(rows))
+        self._last, self._last_stamp = terms, kinematics.stamp
+        return terms
+
+    def _engaged_policy(self, x: np.ndarray, xd: np.ndarray):
+        """``(samples (K, 3E), metric (3E, 3E), rows (3E,))`` of the engaged points, or ``None``."""
         self.open_ways = ()
         P = x.shape[0] // 3
         if len(self.obstacles) == 0 or P == 0:
             return None
         p, pd = x.reshape(P, 3), xd.reshape(P, 3)
         near = self.obstacles.distances(p).min(axis=1) - self.radii < self.engage_distance
+        if not near.any():
+            self.engaged = near
+            return None
         reach, limit = self.activation_distance, self.clearance + self.radii
         stuck, g, _ = blocked(p, self.target, self.obstacles, reach, limit)
         engaged = near & stuck
@@ -135,19 +174,19 @@ class BodyDetour(Leaf):
         T, ok = ways_around(p[e], g[e], self.obstacles, self.up, self.min_slide)
         ok[:, self.ways :] = False
         opened = open_ways(p[e], T, ok, self.obstacles, self.probe_length, self.probe_ratio, self.floor)
-        ways = tuple(int(w) for w in np.flatnonzero(opened.all(axis=0)))
-        self.open_ways = ways
-        if not ways:
+        ways = np.flatnonzero(opened.all(axis=0))
+        self.open_ways = tuple(int(w) for w in ways)
+        if not len(ways):
             return None
-        M = np.zeros((3 * P, 3 * P))
-        for row, j in enumerate(e):
-            block = sum(np.outer(T[row, w], T[row, w]) for w in ways) * (self.metric_scalar / len(ways))
-            M[3 * j : 3 * j + 3, 3 * j : 3 * j + 3] = block
-        K = int(self.n_samples)
-        labels = np.array(ways)[np.arange(K) % len(ways)]
-        y = np.zeros((K, P, 3))
-        t = T[:, labels].transpose(1, 0, 2)  # (K, engaged, 3)
+        E, K = len(e), int(self.n_samples)
+        Tw = T[:, ways]  # (E, W, 3)
+        blocks = np.einsum("ewi,ewj->eij", Tw, Tw) * (self.metric_scalar / len(ways))  # (E, 3, 3)
+        M = np.zeros((E, 3, E, 3))
+        M[np.arange(E), :, np.arange(E), :] = blocks
+        labels = ways[np.arange(K) % len(ways)]
+        t = T[:, labels].transpose(1, 0, 2)  # (K, E, 3)
         speed = np.einsum("kej,ej->ke", t, pd[e])
-        y[:, e] = t * (self.accel_gain - self.accel_d_gain * speed)[:, :, None]
-        y[:, e] += self.sample_std * self.rng.standard_normal((K, len(e), 3))
-        return Samples(y.reshape(K, 3 * P), labels), M
+        y = t * (self.accel_gain - self.accel_d_gain * speed)[:, :, None]
+        y += self.sample_std * self.rng.standard_normal((K, E, 3))
+        rows = (3 * e[:, None] + np.arange(3)).reshape(-1)
+        return Samples(y.reshape(K, 3 * E), labels), M.reshape(3 * E, 3 * E), rows

@@ -81,6 +81,7 @@ class Detour(Leaf):
         if int(self.n_samples) < 2:
             raise InvalidGain(f"{self.name}: n_samples must be >= 2, got {self.n_samples}")
         self.side = int(self.side)
+        self.ways = int(self.ways)
         self.up = np.asarray(up, dtype=float)
         self.rng = np.random.default_rng(seed)
         self.set_target(target)

@@ -126,3 +126,37 @@ def test_proposal_parameters_are_validated():
         rmp.leaves.BodyDetour([0.6, 0.0, 0.4], [WALL], ways=1)
     with pytest.raises(rmp.errors.ShapeError):
         rmp.leaves.BodyDetour([0.6, 0.0], [WALL])
+
+
+@pytest.mark.parametrize("arm", ["panda", "ur5"])
+def test_body_detour_keeps_only_the_engaged_points_and_pulls_back_the_same(arm):
+    """The leaf's task holds only the engaged points' rows, with the pullback of the full-dimension policy."""
+    robot = robots.load(arm)
+    factory = FACTORIES["body_detour_rmp"](robot)
+    q, v, target = engaged_state(robot, factory)
+    leaf = factory(target)
+    flow = rmp.Flow(
+        robot, resolver=rmp.Wasserstein(n_samples=32, seed=0), leaves=[leaf, rmp.leaves.Damping()]
+    )
+    flow.kinematics.compute(q, v)
+    terms = leaf.evaluate(flow.kinematics)
+    P = len(leaf.radii)
+    E = int(leaf.engaged.sum())
+    assert 0 < E < P and terms.task.x.shape == (1, 3 * E) and terms.distribution.y.shape == (32, 3 * E)
+    full = leaf.map.compute(flow.kinematics)  # every body point, as the policy sees them
+    twin = factory(target)
+    flow_twin = rmp.Flow(robot, leaves=[twin, rmp.leaves.Damping()])
+    flow_twin.kinematics.compute(q, v)
+    y, M = twin.policy(full.x[0], full.xd[0])
+    assert y.y.shape == (32, 3 * P)
+    J = full.J[0]
+    np.testing.assert_allclose(J.T @ M @ J, terms.task.J[0].T @ terms.M[0] @ terms.task.J[0], atol=1e-8)
+    mean_force = J.T @ M @ (y.y.mean(axis=0) - full.Jdv[0])
+    reduced = terms.task.J[0].T @ terms.M[0] @ (terms.distribution.y.mean(axis=0) - terms.task.Jdv[0])
+    np.testing.assert_allclose(mean_force, reduced, rtol=1e-9, atol=1e-8)
+
+
+def test_way_counts_read_from_a_file_as_floats_are_accepted():
+    detour = rmp.leaves.Detour("panda_hand_tcp", [0.6, 0.0, 0.4], [WALL], ways=4.0)
+    body = rmp.leaves.BodyDetour([0.6, 0.0, 0.4], [WALL], ways=2.0)
+    assert type(detour.ways) is int and detour.ways == 4 and type(body.ways) is int and body.ways == 2
