@@ -132,3 +132,24 @@ def test_compare_runs_only_the_methods_asked_for(capsys):
     assert main(["bench", "suite", "traps", "--n", "1", "--compare", "--methods", "sideways"]) == 2
     assert main(["bench", "suite", "traps", "--n", "1", "--methods", "deterministic"]) == 2
     assert "only with --compare" in capsys.readouterr().err
+
+
+#: (arm, symmetric trap, asymmetric trap) of seed 4242 that the tool-and-body proposals solve
+BODY_ESCAPES = [("panda", 0, 1), ("ur5", 4, 3), ("xarm7", 0, 1)]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("arm", "symmetric", "asymmetric"), BODY_ESCAPES, ids=[a for a, _, _ in BODY_ESCAPES]
+)
+def test_tool_and_body_proposals_solve_traps_the_deterministic_fails(arm, symmetric, asymmetric):
+    from scenarios.runner import run_scenario
+
+    scenarios = generate("traps", max(symmetric, asymmetric) + 1, seed=4242, robot=arm)
+    for index, kind in ((symmetric, "symmetric"), (asymmetric, "asymmetric")):
+        scenario = scenarios[index]
+        assert scenario.tags[-1] == kind
+        stalled = run_scenario(with_method(scenario, "deterministic")).metrics
+        escaped = run_scenario(with_method(scenario, "wasserstein-sample-4way-body")).metrics
+        assert not stalled["success"] and stalled["collisions"] == 0, scenario.name
+        assert escaped["success"] and escaped["collisions"] == 0, scenario.name
