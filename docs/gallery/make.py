@@ -77,6 +77,15 @@ PICTURES = [
         ["--duration", "0.6"],
     ),
     Picture(
+        "trap_escape",
+        "docs/gallery/trap_escape.png",
+        "A generated trap (asymmetric: the side wall closes one way): the Panda's tool and body proposals, "
+        "resolved by the Wasserstein barycenter, take it around the open end; the deterministic resolver "
+        "stalls in front of the wall.",
+        ["run", "docs/gallery/trap-panda-4242-1.toml", "--ghosts", "3", "--snapshot", "{out}"],
+        ["--duration", "0.6"],
+    ),
+    Picture(
         "robot_spheres",
         "docs/robot_spheres.png",
         "The UR5, loaded by its URDF path, with its fitted control spheres.",
