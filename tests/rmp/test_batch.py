@@ -47,6 +47,13 @@ def _states(robot, count, seed, spread=1.0):
     return np.clip(q, robot.q_min, robot.q_max), rng.uniform(-1.0, 1.0, (count, robot.nv))
 
 
+def _arm_flow(request, arm: str, resolver: str, seed: int):
+    """``(robot, flow)``: the fixture ``arm`` and its flow with the named resolver and seeded obstacles."""
+    robot = request.getfixturevalue(arm)
+    made = rmp.Deterministic() if resolver == "deterministic" else rmp.Constrained(dt=0.002)
+    return robot, _flow(robot, made, _obstacles(seed))
+
+
 def _assert_batch_equals_steps(flow, Q, V):
     batch = flow.step_batch(Q, V)
     single = np.array([flow.step(q, v) for q, v in zip(Q, V, strict=True)])
@@ -57,9 +64,7 @@ def _assert_batch_equals_steps(flow, Q, V):
 @pytest.mark.parametrize("resolver", ["deterministic", "constrained"])
 @pytest.mark.parametrize("arm", ["panda", "ur5_by_path"])
 def test_batch_equals_single_steps_on_two_arms(request, arm, resolver):
-    robot = request.getfixturevalue(arm)
-    made = rmp.Deterministic() if resolver == "deterministic" else rmp.Constrained(dt=0.002)
-    flow = _flow(robot, made, _obstacles(0))
+    robot, flow = _arm_flow(request, arm, resolver, 0)
     Q, V = _states(robot, 40, 1)
     _assert_batch_equals_steps(flow, Q, V)
 
@@ -93,9 +98,7 @@ def test_batch_equals_single_steps_property(panda, seed, count, spread, obstacle
 @pytest.mark.parametrize("resolver", ["deterministic", "constrained"])
 @pytest.mark.parametrize("arm", ["panda", "ur5_by_path"])
 def test_threads_split_the_states_and_give_the_same_bits(request, arm, resolver):
-    robot = request.getfixturevalue(arm)
-    made = rmp.Deterministic() if resolver == "deterministic" else rmp.Constrained(dt=0.002)
-    flow = _flow(robot, made, _obstacles(6))
+    robot, flow = _arm_flow(request, arm, resolver, 6)
     Q, V = _states(robot, 67, 7, spread=1.5)
     one = flow.step_batch(Q, V, threads=1)
     for threads in (2, 3, 5, None):
