@@ -44,10 +44,10 @@ BLOCK_ROWS = 8
 def step_batch(flow, Q, V, threads: int | None = 1) -> np.ndarray:
     """Joint accelerations ``(B, nv)`` [rad/s^2] of ``flow`` at the states ``Q`` (B, nq), ``V`` (B, nv).
 
-    ``threads`` chunks of consecutive states run at once (the compiled kernel releases the GIL); ``None``
-    takes one per available core, with at least :data:`ROWS_PER_THREAD` states each. Every state's arithmetic
-    is the same whatever the split, so the result is too, bit for bit. One thread is the default: processes
-    that already fill the cores (one sweep worker per core) gain nothing from more.
+    ``threads`` threads take blocks of :data:`BLOCK_ROWS` states in turn (the compiled kernel releases the
+    GIL); ``None`` takes one per available core, with at least :data:`ROWS_PER_THREAD` states each. Every
+    state's arithmetic is the same whatever the split, so the result is too, bit for bit. One thread is the
+    default: processes that already fill the cores (one sweep worker per core) gain nothing from more.
 
     Raises:
         rmp.errors.ShapeError: if ``Q`` or ``V`` has the wrong shape.
@@ -148,15 +148,15 @@ def _in_threads(rows, B: int, workers: int):
     taken = itertools.count()  # next() on a count is atomic under the GIL
 
     def work() -> None:
-        for k in iter(taken.__next__, None):
-            if k >= len(blocks):
-                return
+        k = next(taken)
+        while k < len(blocks):
             done[k] = rows(*blocks[k])
+            k = next(taken)
 
-    helpers = [_pool(workers - 1).submit(work) for _ in range(workers - 1)]
+    others = [_pool(workers - 1).submit(work) for _ in range(workers - 1)]
     work()
-    for helper in helpers:
-        helper.result()
+    for other in others:
+        other.result()
     return (np.concatenate(arrays) for arrays in zip(*done, strict=True))
 
 

@@ -138,8 +138,8 @@ class Flow:
     def step_batch(self, Q: np.ndarray, V: np.ndarray, threads: int | None = 1) -> np.ndarray:
         """Return the joint accelerations ``(B, nv)`` [rad/s^2] at ``B`` states ``Q`` (B, nq), ``V`` (B, nv).
 
-        Row ``b`` equals ``step(Q[b], V[b])`` to 1e-12, several times faster per state (compiled calls on
-        ``threads`` chunks of states at once; ``None``: one per core, at least 16 states each; the same
+        Row ``b`` equals ``step(Q[b], V[b])`` to 1e-12, faster per state (compiled calls over blocks of
+        states, on ``threads`` threads at once; ``None``: one per core, at least 16 states each; the same
         result bit for bit whatever the split); the flow's per-step state (``leaf.last``, ``last_qdd``) is
         left as it was. Built-in leaves and the deterministic and constrained resolvers batch; see
         :mod:`rmp.batch`.

@@ -136,8 +136,16 @@ def _collision(leaf):
         leaf.weight, m.cutoff, _gains(leaf, BARRIER_GAINS), m._radii, m._offsets, obstacles.params,
         obstacles.velocities,
     )  # fmt: skip
+    assert len(floats) == _obstacle_rows(leaf, len(obstacles))[1]  # the layout _obstacle_rows reads
     ints = _ints(len(m._radii), len(obstacles), -1, m._joints, obstacles.kinds)  # -1: pair offset, set later
     return kernel.COLLISION, floats, ints
+
+
+def _obstacle_rows(leaf, index: int) -> tuple[int, int]:
+    """Where obstacle ``index``'s parameter row and velocity start in :func:`_collision`'s floats."""
+    spheres, count = len(leaf.map._radii), len(leaf.map.obstacles)
+    params = 2 + len(BARRIER_GAINS) + 4 * spheres  # weight, cutoff, gains, radii, offsets (3 per sphere)
+    return params + distance.PARAMS * index, params + distance.PARAMS * count + 3 * index
 
 
 #: leaf class -> (its map class, the packing function); a leaf fuses when both types match exactly
@@ -259,16 +267,12 @@ class Plan:
         velocity are the only floats of the leaf's segment that change (the layout of :func:`_collision`).
         """
         e = next(k for k, fused in enumerate(self.fused) if fused is leaf)
-        m = leaf.map
-        obstacles = m.obstacles
-        floats, width = self.segments[e][1], distance.PARAMS
-        start = 2 + len(BARRIER_GAINS) + 4 * len(m._radii) + width * index
-        velocity = 2 + len(BARRIER_GAINS) + 4 * len(m._radii) + width * len(obstacles) + 3 * index
-        floats[start : start + width] = obstacles.params[index]
-        floats[velocity : velocity + 3] = obstacles.velocities[index]
+        obstacles, width = leaf.map.obstacles, distance.PARAMS
+        start, velocity = _obstacle_rows(leaf, index)
         fo = self.program[e, 1]
-        self.F[fo + start : fo + start + width] = obstacles.params[index]
-        self.F[fo + velocity : fo + velocity + 3] = obstacles.velocities[index]
+        for floats, at in ((self.segments[e][1], 0), (self.F, fo)):  # the segment's copy and the program's
+            floats[at + start : at + start + width] = obstacles.params[index]
+            floats[at + velocity : at + velocity + 3] = obstacles.velocities[index]
 
     def pullback(self, kinematics, f: np.ndarray, A: np.ndarray) -> None:
         """Add every leaf's pullback at the kinematics' state into ``f``, ``A`` (the flow's order)."""

@@ -7,19 +7,19 @@ copy at a new position; scenario code moves obstacles every control step that wa
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from rmp.errors import InvalidGain, NonFiniteError, ShapeError
+from rmp.kernels.checks import finite
 
 
 def _vector(value, what: str, size: int = 3) -> np.ndarray:
     array = np.asarray(value, dtype=float)
     if array.shape != (size,):
         raise ShapeError(what, (size,), array.shape)
-    if not (math.isfinite(array.dot(array)) or np.isfinite(array).all()):  # a finite square sum: all finite
+    if not finite(array):
         raise NonFiniteError(f"{what} must be finite, got {array}")
     array.setflags(write=False)
     return array
