@@ -24,7 +24,8 @@ import numpy as np
 from rmp.geometry import Box, Capsule, Sphere
 from scenarios.generators import generator, start_clearance
 from scenarios.obstacles import point_distance
-from scenarios.schema import Scenario
+from scenarios.robot_source import label, slug
+from scenarios.schema import RobotFile, Scenario
 from scenarios.traps import arm_frame
 
 KINDS = ("tabletop", "shelf", "bin")
@@ -33,7 +34,7 @@ KINDS = ("tabletop", "shelf", "bin")
 TARGET_CLEARANCE_M = 0.06
 
 
-def _frame(robot: str):
+def _frame(robot: str | RobotFile):
     p0, h, ell = arm_frame(robot)
     side = np.cross([0.0, 0.0, 1.0], h)
     return p0, h, side, np.array([0.0, 0.0, 1.0]), ell, float(np.arctan2(h[1], h[0]))
@@ -146,7 +147,7 @@ def _bin(rng, robot):
 BUILDERS = {"tabletop": _tabletop, "shelf": _shelf, "bin": _bin}
 
 
-def clutter_scene(seed: int, i: int, robot: str = "panda") -> tuple[str, list[dict], np.ndarray]:
+def clutter_scene(seed: int, i: int, robot: str | RobotFile = "panda") -> tuple[str, list[dict], np.ndarray]:
     """Kind, obstacle specs (5-12) and target of scenario ``i`` (see the module docstring)."""
     rng = np.random.default_rng([seed, i, 7])
     kind = KINDS[i % 3]
@@ -163,7 +164,7 @@ def clutter_scene(seed: int, i: int, robot: str = "panda") -> tuple[str, list[di
 
 
 @generator("clutter")
-def clutter(n: int, seed: int = 0, robot: str = "panda") -> list[Scenario]:
+def clutter(n: int, seed: int = 0, robot: str | RobotFile = "panda") -> list[Scenario]:
     """Tabletop, shelf and bin scenes for ``robot`` (see the module docstring)."""
     out = []
     for i in range(n):
@@ -171,8 +172,10 @@ def clutter(n: int, seed: int = 0, robot: str = "panda") -> list[Scenario]:
         out.append(
             Scenario.model_validate(
                 {
-                    "name": f"clutter-{robot}-{seed}-{i}",
-                    "description": f"{kind} scene {i} of seed {seed} for {robot}, {len(specs)} obstacles",
+                    "name": f"clutter-{slug(robot)}-{seed}-{i}",
+                    "description": (
+                        f"{kind} scene {i} of seed {seed} for {label(robot)}, {len(specs)} obstacles"
+                    ),
                     "robot": robot,
                     "targets": [{"position": np.round(target, 4).tolist()}],
                     "obstacles": specs,

@@ -23,12 +23,17 @@ import numpy as np
 import pinocchio as pin
 
 import robots
+from scenarios.robot_source import load_robot
+from scenarios.schema import RobotFile
 
 
 @functools.cache
-def reach_estimate(robot: str | robots.Robot) -> tuple[np.ndarray, float]:
-    """Return ``(shoulder position (3,) [m], reach [m])`` of a robot or robot name (see module docstring)."""
-    robot = robots.load(robot) if isinstance(robot, str) else robot
+def reach_estimate(robot: str | RobotFile | robots.Robot) -> tuple[np.ndarray, float]:
+    """Return ``(shoulder position (3,) [m], reach [m])`` of a robot (see module docstring).
+
+    ``robot`` is a loaded robot or a scenario's ``robot``: a name, a URDF path or a ``[robot]`` table.
+    """
+    robot = robot if isinstance(robot, robots.Robot) else load_robot(robot)
     model = robot.model
     data = model.createData()
     pin.framesForwardKinematics(model, data, robot.home)

@@ -29,6 +29,13 @@ def label(robot) -> str:
     return robot if isinstance(robot, str) else robot.urdf
 
 
+def slug(robot) -> str:
+    """A short name of a scenario's ``robot`` for generated names: the name, or the URDF file's stem."""
+    if isinstance(robot, str):
+        return Path(robot).stem if robots.is_path(robot) else robot
+    return Path(robot.urdf).stem
+
+
 def resolve_paths(robot, folder: Path):
     """Return ``robot`` with its URDF, SRDF, Lula and package folder paths made absolute from ``folder``."""
 

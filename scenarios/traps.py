@@ -34,7 +34,8 @@ from scenarios.generators import generator, start_clearance
 from scenarios.generators import robot_geometry as _robot_geometry
 from scenarios.obstacles import rpy_matrix
 from scenarios.reach import reach_estimate
-from scenarios.schema import Scenario
+from scenarios.robot_source import label, load_robot, slug
+from scenarios.schema import RobotFile, Scenario
 
 #: method name -> (resolver, resolver parameters, proposal leaf tables: name -> overrides, or None for none)
 METHODS: dict[str, tuple[str, dict, dict | None]] = {
@@ -71,7 +72,7 @@ REACH_SAMPLES = 2000
 
 
 @functools.cache
-def arm_reach(robot: str) -> tuple[np.ndarray, float]:
+def arm_reach(robot: str | RobotFile) -> tuple[np.ndarray, float]:
     """``(shoulder (3,), reach [m])``: the largest tool distance from the shoulder over seeded configurations.
 
     :data:`REACH_SAMPLES` configurations drawn uniformly within the joint limits (seed 0, continuous joints
@@ -79,9 +80,7 @@ def arm_reach(robot: str) -> tuple[np.ndarray, float]:
     """
     import pinocchio as pin
 
-    import robots
-
-    model = robots.load(robot)
+    model = load_robot(robot)
     data, frame = model.model.createData(), model.model.getFrameId(model.ee_frame)
     shoulder = reach_estimate(robot)[0]
     low, high = np.maximum(model.q_min, -np.pi), np.minimum(model.q_max, np.pi)
@@ -98,7 +97,7 @@ REFERENCE_REMAINING_REACH_M = 0.747
 
 
 @functools.cache
-def arm_frame(robot: str) -> tuple[np.ndarray, np.ndarray, float]:
+def arm_frame(robot: str | RobotFile) -> tuple[np.ndarray, np.ndarray, float]:
     """Home tool position ``p0`` (3,), horizontal heading ``h`` (3,) and length unit ``ell`` of an arm.
 
     ``h`` is the horizontal direction from the base axis to the tool at the home configuration; ``ell``
@@ -114,7 +113,7 @@ def arm_frame(robot: str) -> tuple[np.ndarray, np.ndarray, float]:
     return p0, h, 0.5 * (1.0 + remaining / REFERENCE_REMAINING_REACH_M)
 
 
-def trap_frame(robot: str) -> tuple[np.ndarray, np.ndarray, float]:
+def trap_frame(robot: str | RobotFile) -> tuple[np.ndarray, np.ndarray, float]:
     """Home tool position ``p0`` (3,), horizontal heading ``h`` (3,) and the traps' length unit ``ell``.
 
     ``p0`` and ``h`` as in :func:`arm_frame`; ``ell`` is the arm's reach from its shoulder
@@ -184,7 +183,7 @@ def trap_geometry(seed: int, i: int, robot: str = "panda"):
 
 
 @generator("traps")
-def traps(n: int, seed: int = 0, robot: str = "panda") -> list[Scenario]:
+def traps(n: int, seed: int = 0, robot: str | RobotFile = "panda") -> list[Scenario]:
     """Symmetric and asymmetric trap scenarios for ``robot`` (see the module docstring)."""
     out = []
     for i in range(n):
@@ -193,8 +192,8 @@ def traps(n: int, seed: int = 0, robot: str = "panda") -> list[Scenario]:
         out.append(
             Scenario.model_validate(
                 {
-                    "name": f"trap-{robot}-{seed}-{i}",
-                    "description": f"{kind} trap {i} of seed {seed} for {robot}{side}",
+                    "name": f"trap-{slug(robot)}-{seed}-{i}",
+                    "description": f"{kind} trap {i} of seed {seed} for {label(robot)}{side}",
                     "robot": robot,
                     "targets": [{"position": np.round(target, 4).tolist()}],
                     "obstacles": [

@@ -37,6 +37,24 @@ def test_traps_are_generated_for_any_arm_from_its_geometry(arm):
         assert start_clearance(arm, setup.obstacles) >= 0.02
 
 
+def ur5_by_path():
+    """The UR5 as a scenario's ``[robot]`` table: its URDF path, tool frame, package folder and home."""
+    from robots.paths import share_dir
+    from scenarios.schema import RobotFile
+    from tests.robots.conftest import UR5_HOME, ur5_urdf
+
+    return RobotFile(urdf=str(ur5_urdf()), ee_frame="tool0", package_dirs=[str(share_dir())], home=UR5_HOME)
+
+
+def test_traps_of_an_arm_loaded_by_path_are_those_of_the_same_arm_by_name():
+    by_path, by_name = generate("traps", 4, seed=4242, robot=ur5_by_path()), generate("traps", 4, 4242, "ur5")
+    for i, (a, b) in enumerate(zip(by_path, by_name, strict=True)):
+        assert a.robot == ur5_by_path() and a.name == f"trap-ur5_robot-4242-{i}"
+        assert f"of seed 4242 for {ur5_by_path().urdf}" in a.description
+        fields = {"name", "robot", "description"}
+        assert a.model_dump(exclude=fields) == b.model_dump(exclude=fields)
+
+
 @pytest.mark.parametrize("arm", ["panda", "ur5", "xarm7"])
 def test_trap_targets_sit_inside_the_arms_reach(arm):
     from scenarios.traps import TARGET_REACH_SHARE, arm_reach
@@ -135,7 +153,7 @@ def test_compare_runs_only_the_methods_asked_for(capsys):
 
 
 #: (arm, symmetric trap, asymmetric trap) of seed 4242 that the tool-and-body proposals solve
-BODY_ESCAPES = [("panda", 0, 1), ("ur5", 4, 3), ("xarm7", 0, 1)]
+BODY_ESCAPES = [("panda", 0, 1), ("ur5", 4, 3), ("xarm7", 0, 1), ("ur5-by-path", 4, 3)]
 
 
 @pytest.mark.slow
@@ -145,7 +163,8 @@ BODY_ESCAPES = [("panda", 0, 1), ("ur5", 4, 3), ("xarm7", 0, 1)]
 def test_tool_and_body_proposals_solve_traps_the_deterministic_fails(arm, symmetric, asymmetric):
     from scenarios.runner import run_scenario
 
-    scenarios = generate("traps", max(symmetric, asymmetric) + 1, seed=4242, robot=arm)
+    robot = ur5_by_path() if arm == "ur5-by-path" else arm
+    scenarios = generate("traps", max(symmetric, asymmetric) + 1, seed=4242, robot=robot)
     for index, kind in ((symmetric, "symmetric"), (asymmetric, "asymmetric")):
         scenario = scenarios[index]
         assert scenario.tags[-1] == kind
