@@ -140,7 +140,7 @@ def _heading(p0, h, shoulder, reach, depth, height, share, turn) -> np.ndarray:
     return u / np.linalg.norm(u) if np.linalg.norm(u) > 1e-6 else h
 
 
-def trap_geometry(seed: int, i: int, robot: str = "panda"):
+def trap_geometry(seed: int, i: int, robot: str | RobotFile = "panda"):
     """Boxes ``[(center, half_extents, yaw), ...]``, the target, the kind and the closed side of trap ``i``.
 
     In the arm's frame of :func:`trap_frame` (``p0``, unit ``ell``): the trap's horizontal axis ``u`` points
