@@ -21,7 +21,6 @@ import time
 import numpy as np
 import pinocchio as pin
 
-import robots
 from rmp.geometry.obstacle_set import ObstacleSet
 from scenarios.build import build_flow
 from scenarios.schema import Scenario
@@ -142,7 +141,7 @@ def plan_scenario(scenario: Scenario, check_budget: int = CHECK_BUDGET, seed: in
 
     ou.setLogLevel(ou.LOG_NONE)  # OMPL logs to stdout, which carries the JSON report
     setup = build_flow(scenario)
-    robot = robots.load(scenario.robot)
+    robot = setup.robot
     collision = _Collision(robot, setup.obstacles)
     target = np.asarray(scenario.targets[0].position, dtype=float)
     start_time = time.perf_counter()

@@ -106,6 +106,21 @@ def test_compare_reports_every_method(capsys):
     assert all(row["collision_rate"] == 0.0 for row in report["methods"] if row["method"] in METHODS)
 
 
+def test_compare_on_an_arm_loaded_by_path_plans_and_runs_its_traps(capsys):
+    from robots.paths import share_dir
+    from tests.robots.conftest import ur5_urdf
+
+    args = ["--robot", str(ur5_urdf()), "--ee-frame", "tool0", "--package-dir", str(share_dir())]
+    command = ["bench", "suite", "traps", "--n", "2", "--compare", "--methods", "deterministic", "--json"]
+    assert main([*command, *args, "--workers", "1"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["robot"] == str(ur5_urdf())
+    assert [row["method"] for row in report["methods"]] == ["deterministic", "rrt-connect"]
+    assert [row["name"] for row in report["scenarios"]] == ["trap-ur5_robot-0-0", "trap-ur5_robot-0-1"]
+    assert report["methods"][0]["runs"] == 2 and report["methods"][0]["collision_rate"] == 0.0
+    assert report["planner"]["feasible_rate"] == 1.0
+
+
 def test_builtin_trap_accepts_wasserstein_parameters(tmp_path):
     text = load_scenario("trap_behind_wall").model_dump()
     assert text["name"] == "trap_behind_wall"
