@@ -91,21 +91,18 @@ class Flow:
     def pullback(self, q: np.ndarray, v: np.ndarray) -> Problem:
         """Compute the kinematics once and return the summed pulled-back root RMP.
 
-        With a resolver that needs only the root RMP (``needs_leaf_terms = False``: the deterministic and the
-        constrained ones), the built-in leaves run as one compiled program (:mod:`rmp.fused`), with the
-        same result; each leaf's ``last`` is then computed when read.
+        The built-in leaves run as one compiled program (:mod:`rmp.fused`), with the same result as their
+        own pullbacks, bit for bit; each of their ``last`` is computed when read. The other leaves (user
+        leaves, leaves on nodes, stochastic, mesh or cloud leaves) run their own pullback, and only they may
+        bring a distribution: the problem lists them (``Problem.samplers``) for the stochastic resolvers.
         """
         kinematics = self.kinematics
         kinematics.compute(q, v)
         nv = kinematics.nv
         f, M = np.zeros(nv), np.zeros((nv, nv))
-        if getattr(self.resolver, "needs_leaf_terms", True):
-            total = Pullback(f, M)
-            for leaf in self.leaves:
-                leaf.pullback(kinematics, total)
-        else:
-            self.plan().pullback(kinematics, f, M)
-        return Problem(f, M, kinematics.q, kinematics.v, self.leaves)
+        plan = self.plan()
+        plan.pullback(kinematics, f, M)
+        return Problem(f, M, kinematics.q, kinematics.v, self.leaves, plan.general_indices)
 
     def plan(self) -> Plan:
         """The compiled program of the flow's built-in leaves (made on first use, again after an ``add``)."""

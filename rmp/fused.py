@@ -182,6 +182,8 @@ class Plan:
         runs: ``("fused", start, stop)`` program ranges and ``("leaf", leaf)`` entries, in flow order.
         fused: the leaves inside the program, in order.
         general: the leaves outside it.
+        general_indices: their indices among the flow's leaves (the only leaves that may bring a
+            distribution: every fused kind is deterministic).
         stamp: the kinematics stamp of the last fused step (0 before any).
 
     """
@@ -191,6 +193,7 @@ class Plan:
         self.leaves = list(leaves)
         self.fused = [leaf for leaf in self.leaves if fusible(leaf)]
         self.general = [leaf for leaf in self.leaves if not fusible(leaf)]
+        self.general_indices = tuple(i for i, leaf in enumerate(self.leaves) if not fusible(leaf))
         self.runs: list[tuple] = []
         index = 0
         for leaf in self.leaves:

@@ -17,6 +17,10 @@ class Problem(NamedTuple):
         q: joint positions [rad].
         v: joint velocities [rad/s].
         leaves: the flow's leaves; each holds its terms of this step in ``leaf.last``.
+        samplers: the indices (into ``leaves``) of the leaves that may bring a distribution this step;
+            ``None``: any of them. A flow passes the leaves outside its compiled program: a resolver that
+            looks for stochastic leaves reads only their ``last`` (reading a compiled leaf's ``last`` makes
+            it compute its terms, which the step did not need).
 
     """
 
@@ -25,6 +29,13 @@ class Problem(NamedTuple):
     q: np.ndarray
     v: np.ndarray
     leaves: Sequence
+    samplers: Sequence[int] | None = None
+
+    def candidates(self):
+        """``(index, leaf)`` of the leaves that may bring a distribution (:attr:`samplers`), in flow order."""
+        if self.samplers is None:
+            return enumerate(self.leaves)
+        return ((i, self.leaves[i]) for i in self.samplers)
 
 
 class Resolver(Protocol):

@@ -93,8 +93,6 @@ class Constrained:
     """
 
     name = "constrained"
-    #: only the root RMP ``(f, A)`` is used: the flow may run its built-in leaves as one compiled program
-    needs_leaf_terms = False
 
     def __init__(
         self,

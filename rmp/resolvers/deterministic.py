@@ -23,8 +23,6 @@ class Deterministic:
     """
 
     name = "deterministic"
-    #: only the root RMP ``(f, A)`` is used: the flow may run its built-in leaves as one compiled program
-    needs_leaf_terms = False
 
     def __init__(self, max_accel: float = 1000.0, ridge: float = 1e-6, metric_scale: float = 1e5):
         for label, value in (("max_accel", max_accel), ("ridge", ridge), ("metric_scale", metric_scale)):

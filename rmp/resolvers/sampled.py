@@ -42,7 +42,7 @@ class Sampled:
     def resolve(self, problem: Problem) -> np.ndarray:
         """Deterministic resolve with one sample per stochastic leaf."""
         f = problem.f
-        for leaf in problem.leaves:
+        for _, leaf in problem.candidates():
             terms = leaf.last
             if terms is None or terms.distribution is None:
                 continue

@@ -113,7 +113,7 @@ class Wasserstein:
         """Barycenter of the pulled-back leaf distributions, reduced to one command by ``output``."""
         stochastic = [
             (i, leaf)
-            for i, leaf in enumerate(problem.leaves)
+            for i, leaf in problem.candidates()
             if leaf.last is not None and leaf.last.distribution is not None
         ]
         if not stochastic:

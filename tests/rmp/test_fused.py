@@ -144,11 +144,24 @@ def test_compiled_kinematics_equal_pinocchio(any_robot):
         np.testing.assert_allclose(kinematics.data.J, data.J, atol=0.0)
 
 
-@pytest.mark.parametrize("resolver", [rmp.Wasserstein(n_samples=8, seed=0)], ids=["wasserstein"])
-def test_resolvers_that_need_leaf_terms_take_the_own_path(panda, resolver):
+@pytest.mark.parametrize("make", [lambda: rmp.Wasserstein(n_samples=8, seed=0), lambda: rmp.Sampled(seed=0)])
+def test_stochastic_resolvers_run_the_program_and_read_only_the_other_leaves(panda, make, monkeypatch):
+    from rmp.leaves.base import Leaf
+    from rmp.resolvers.base import Problem
+
     flow = _flow(panda)
-    flow.resolver = resolver
-    resolver.bind(panda)
-    q, v = _states(panda, 1, 7)
-    flow.step(q[0], v[0])
-    assert flow._plan is None
+    flow.add(rmp.leaves.Noisy(rmp.leaves.Target("panda_link6", [0.4, 0.1, 0.5]), 0.5))
+    flow.resolver = make()
+    flow.resolver.bind(panda)
+    reference = make()
+    evaluated = []
+    original = Leaf.evaluate
+    monkeypatch.setattr(Leaf, "evaluate", lambda leaf, *a: evaluated.append(leaf) or original(leaf, *a))
+    for q, v in zip(*_states(panda, 4, 8), strict=True):
+        evaluated.clear()
+        qdd = flow.step(q, v)
+        assert flow._plan is not None and evaluated == [flow.leaves[-1]]  # the noisy leaf alone
+        # the reference: every leaf's own pullback, and the resolver looking at every leaf's terms
+        f, M = _general(flow, q, v)
+        expected = reference.resolve(Problem(f, M, q, v, flow.leaves))
+        np.testing.assert_array_equal(qdd, expected)
