@@ -305,7 +305,7 @@ def _compare(args: argparse.Namespace, scenarios, all_rows: list[dict]) -> int:
     for method in _methods(args, METHODS, []):
         rows = sorted((r for r in all_rows if r["method"] == method), key=lambda r: r["index"])
         by_kind = {}
-        for kind in ("symmetric", "asymmetric"):
+        for kind in SCENE_KINDS:
             subset = [r for r, s in zip(rows, scenarios, strict=True) if kind in s.tags]
             if subset:
                 by_kind[kind] = aggregate(subset)["success_rate"]
@@ -313,6 +313,9 @@ def _compare(args: argparse.Namespace, scenarios, all_rows: list[dict]) -> int:
         table.append(
             {"method": method, **aggregate(rows), **{f"success_rate_{k}": v for k, v in by_kind.items()}}
         )
+    if "deterministic" in outcomes:
+        for row in table:
+            row.update(versus_deterministic(outcomes["deterministic"], outcomes[row["method"]]))
     report = {"suite": args.name, "seed": args.seed, "robot": args.robot, "methods": table}
     _planner(report, scenarios, outcomes)
     if args.json:
@@ -323,10 +326,6 @@ def _compare(args: argparse.Namespace, scenarios, all_rows: list[dict]) -> int:
         return "n/a" if value is None else f"{value * scale:.{digits}f}"
 
     print(f"suite {args.name} (seed {args.seed}, robot {args.robot}, {len(scenarios)} scenarios)")
-    print(
-        f"{'method':<26}{'success %':>10}{'of feasible %':>14}{'sym %':>8}{'asym %':>8}"
-        f"{'collide %':>10}{'min clear mm':>13}{'median t s':>11}"
-    )
     planner = report.get("planner")
     if planner is not None:
         print(
@@ -337,15 +336,21 @@ def _compare(args: argparse.Namespace, scenarios, all_rows: list[dict]) -> int:
         print(f"planner succeeds, every reactive method fails: {', '.join(report['planner_only']) or 'none'}")
         infeasible = [s["name"] for s in report["scenarios"] if not s["feasible"]]
         print(f"infeasible (no path found by the planner): {', '.join(infeasible) or 'none'}")
+    print(
+        f"{'method':<30}{'success %':>10}{'of feasible %':>14}{'sym %':>8}{'asym %':>8}"
+        f"{'collide %':>10}{'min clear mm':>13}{'median t s':>11}{'fixed':>7}{'lost':>6}"
+    )
     for row in table:
         if row is planner:
             continue
         print(
-            f"{row['method']:<26}{fmt(row['success_rate'], 100):>10}"
+            f"{row['method']:<30}{fmt(row['success_rate'], 100):>10}"
             f"{fmt(row.get('success_rate_feasible'), 100):>14}"
             f"{fmt(row.get('success_rate_symmetric'), 100):>8}"
             f"{fmt(row.get('success_rate_asymmetric'), 100):>8}{fmt(row['collision_rate'], 100):>10}"
             f"{fmt(row['min_clearance_m'], 1000):>13}{fmt(row['median_time_to_target_s'], 1, 2):>11}"
+            f"{fmt(row.get('fixed_vs_deterministic'), 1, 0):>7}"
+            f"{fmt(row.get('lost_vs_deterministic'), 1, 0):>6}"
         )
     return EXIT_OK
 
@@ -386,13 +391,34 @@ def _planner(report: dict, scenarios, outcomes: dict[str, list[bool]]) -> None:
     for method_row in report["methods"]:
         method_row["feasible_rate"] = row["success_rate"]
         done = outcomes.get(method_row["method"], feasible)
-        for label, kind in (("", None), ("_symmetric", "symmetric"), ("_asymmetric", "asymmetric")):
-            kinds = [_kind(s) for s in scenarios]
+        kinds = [_kind(s) for s in scenarios]
+        for kind in (None, *SCENE_KINDS):
             picked = [d for d, ok, k in zip(done, feasible, kinds, strict=True) if ok and kind in (None, k)]
-            if kind is None or any(kind in s.tags for s in scenarios):
+            if kind is None or kind in kinds:
+                label = "" if kind is None else f"_{kind}"
                 method_row[f"success_rate{label}_feasible"] = sum(picked) / len(picked) if picked else None
 
 
+#: the kinds of scenario that the compare table splits success by: the traps' and the clutter's
+SCENE_KINDS = ("symmetric", "asymmetric", "tabletop", "shelf", "bin")
+
+
 def _kind(scenario) -> str | None:
-    """A trap's kind from its tags (``symmetric`` or ``asymmetric``), ``None`` for other suites."""
-    return next((t for t in scenario.tags if t in ("symmetric", "asymmetric")), None)
+    """A scenario's kind from its tags (one of :data:`SCENE_KINDS`), ``None`` for other suites."""
+    return next((t for t in scenario.tags if t in SCENE_KINDS), None)
+
+
+def versus_deterministic(deterministic: list[bool], method: list[bool]) -> dict[str, int]:
+    """How a method's per-scenario successes compare with the deterministic resolver's on the same scenarios.
+
+    Returns:
+        ``fixed_vs_deterministic`` (the deterministic fails, the method succeeds),
+        ``lost_vs_deterministic`` (the other way round) and ``deterministic_failures``.
+
+    """
+    pairs = list(zip(deterministic, method, strict=True))
+    return {
+        "fixed_vs_deterministic": sum(1 for d, m in pairs if m and not d),
+        "lost_vs_deterministic": sum(1 for d, m in pairs if d and not m),
+        "deterministic_failures": sum(1 for d, _ in pairs if not d),
+    }

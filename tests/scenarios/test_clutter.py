@@ -33,3 +33,38 @@ def test_clutter_of_an_arm_loaded_by_path_is_that_of_the_same_arm_by_name():
     for i, (a, b) in enumerate(zip(by_path, by_name, strict=True)):
         assert a.name == f"clutter-ur5_robot-9-{i}" and ur5_by_path().urdf in a.description
         assert a.model_dump(exclude=fields) == b.model_dump(exclude=fields)
+
+
+def test_versus_deterministic_counts_fixed_and_lost_scenarios():
+    from scenarios.commands.bench_suite import versus_deterministic
+
+    counts = versus_deterministic([True, False, False, True, False], [True, True, False, False, True])
+    assert counts == {"fixed_vs_deterministic": 2, "lost_vs_deterministic": 1, "deterministic_failures": 3}
+    assert versus_deterministic([], []) == dict.fromkeys(counts, 0)
+
+
+def test_clutter_compare_reports_each_kind_and_each_method_against_the_deterministic(capsys):
+    import json
+
+    from scenarios.cli import main
+
+    command = ["bench", "suite", "clutter", "--n", "3", "--seed", "4242", "--compare", "--json"]
+    assert main([*command, "--methods", "deterministic,fixed-side-detour", "--workers", "1"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    rows = {row["method"]: row for row in report["methods"]}
+    assert [s["kind"] for s in report["scenarios"]] == ["tabletop", "shelf", "bin"]
+    for method in ("deterministic", "fixed-side-detour"):
+        row = rows[method]
+        done = [s["success"][method] for s in report["scenarios"]]
+        base = [s["success"]["deterministic"] for s in report["scenarios"]]
+        assert row["success_rate"] == pytest.approx(sum(done) / 3)
+        assert [row[f"success_rate_{kind}"] for kind in ("tabletop", "shelf", "bin")] == [
+            float(d) for d in done
+        ]
+        assert row["fixed_vs_deterministic"] == sum(d and not b for d, b in zip(done, base, strict=True))
+        assert row["lost_vs_deterministic"] == sum(b and not d for d, b in zip(done, base, strict=True))
+        assert row["deterministic_failures"] == base.count(False)
+    assert (
+        rows["deterministic"]["fixed_vs_deterministic"] == rows["deterministic"]["lost_vs_deterministic"] == 0
+    )
+    assert "success_rate_symmetric" not in rows["deterministic"]
