@@ -58,7 +58,10 @@ class BodyDetour(Leaf):
     - metric: block diagonal, block ``j`` is ``mu mean_w t_jw t_jw^T`` over the open ways for an engaged point
       (``mu = metric_scalar``) and ``0`` otherwise (the leaf says nothing about the other points).
 
-    The policy returns ``None`` (the leaf is off) when no point is engaged or no way is open for all of them.
+    The policy returns ``None`` (the leaf is off) when no point is engaged or no way is open for all of them,
+    and while a body sphere's centre is within ``release_distance`` [m] of the target: the hand is there, and
+    the target and collision leaves finish the approach (a way around would only push the arm off it, since
+    near the target the body points' straight ways toward it run along the obstacles the target sits among).
     In a flow step the leaf's task keeps only the ``3E`` rows of its ``E`` engaged points (:meth:`evaluate`):
     the other rows carry a zero metric, so the pullback is the same and the resolver works in ``3E``
     dimensions rather than ``3P``.
@@ -80,6 +83,7 @@ class BodyDetour(Leaf):
         "n_samples": 32,
         "min_slide": 0.3,
         "ways": 4,
+        "release_distance": 0.12,
     }
 
     def __init__(
@@ -153,6 +157,11 @@ class BodyDetour(Leaf):
         self._last, self._last_stamp = terms, kinematics.stamp
         return terms
 
+    def _released(self, p: np.ndarray) -> bool:
+        """Whether a body point ``p`` (P, 3) [m] is within ``release_distance`` of the target."""
+        offset = p - self.target
+        return bool(np.einsum("pi,pi->p", offset, offset).min() < self.release_distance**2)
+
     def _engaged_policy(self, x: np.ndarray, xd: np.ndarray):
         """``(samples (K, 3E), metric (3E, 3E), rows (3E,))`` of the engaged points, or ``None``."""
         self.open_ways = ()
@@ -161,8 +170,8 @@ class BodyDetour(Leaf):
             return None
         p, pd = x.reshape(P, 3), xd.reshape(P, 3)
         near = self.obstacles.distances(p).min(axis=1) - self.radii < self.engage_distance
-        if not near.any():
-            self.engaged = near
+        if not near.any() or self._released(p):
+            self.engaged = np.zeros(P, dtype=bool)
             return None
         reach, limit = self.activation_distance, self.clearance + self.radii
         stuck, g, _ = blocked(p, self.target, self.obstacles, reach, limit)

@@ -156,6 +156,28 @@ def test_body_detour_keeps_only_the_engaged_points_and_pulls_back_the_same(arm):
     np.testing.assert_allclose(mean_force, reduced, rtol=1e-9, atol=1e-8)
 
 
+@pytest.mark.parametrize("arm", ["panda", "ur5"])
+def test_body_detour_is_off_once_a_body_point_is_within_the_release_distance_of_the_target(arm):
+    robot = robots.load(arm)
+    factory = FACTORIES["body_detour_rmp"](robot)
+    q, v, target = engaged_state(robot, factory)
+    probe = factory(target)
+    flow = rmp.Flow(
+        robot, resolver=rmp.Wasserstein(n_samples=8, seed=0), leaves=[probe, rmp.leaves.Damping()]
+    )
+    flow.kinematics.compute(q, v)
+    points = probe.map.compute(flow.kinematics).x[0].reshape(-1, 3)
+    nearest = float(np.linalg.norm(points - np.asarray(target), axis=1).min())
+    for release, on in ((nearest - 0.01, True), (nearest + 0.01, False)):
+        leaf = rmp.leaves.BodyDetour(target, [WALL], engage_distance=0.3, release_distance=release)
+        flow = rmp.Flow(
+            robot, resolver=rmp.Wasserstein(n_samples=8, seed=0), leaves=[leaf, rmp.leaves.Damping()]
+        )
+        flow.step(q, v)
+        assert (leaf.last.distribution is not None) == on, (release, nearest)
+        assert leaf.engaged.any() == on
+
+
 def test_way_counts_read_from_a_file_as_floats_are_accepted():
     detour = rmp.leaves.Detour("panda_hand_tcp", [0.6, 0.0, 0.4], [WALL], ways=4.0)
     body = rmp.leaves.BodyDetour([0.6, 0.0, 0.4], [WALL], ways=2.0)
