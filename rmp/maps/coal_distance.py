@@ -118,6 +118,14 @@ def pair_terms(Jt, dJt, v, supports, joints_a, joints_b, witnesses, x):
     """
     A, nv = joints_a.shape[0], Jt.shape[0]
     X, xd, J, jdv = np.empty((A, 1)), np.empty((A, 1)), np.empty((A, 1, nv)), np.empty((A, 1))
+    pair_terms_into(Jt, dJt, v, supports, joints_a, joints_b, witnesses, x, X, xd, J, jdv)
+    return X, xd, J, jdv
+
+
+@njit
+def pair_terms_into(Jt, dJt, v, supports, joints_a, joints_b, witnesses, x, X, xd, J, jdv):
+    """:func:`pair_terms` written into the first ``A = len(joints_a)`` rows of ``X, xd, J, jdv``."""
+    A, nv = joints_a.shape[0], Jt.shape[0]
     Ja, Jb = np.empty((3, nv)), np.empty((3, nv))
     pa, pb, ca, cb = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     for a in range(A):
@@ -133,7 +141,6 @@ def pair_terms(Jt, dJt, v, supports, joints_a, joints_b, witnesses, x):
         d0, d1, d2 = n[0] * (pb[0] - pa[0]), n[1] * (pb[1] - pa[1]), n[2] * (pb[2] - pa[2])
         c0, c1, c2 = n[0] * (cb[0] - ca[0]), n[1] * (cb[1] - ca[1]), n[2] * (cb[2] - ca[2])
         xd[a, 0], jdv[a, 0] = (d0 + d2) + d1, (c0 + c2) + c1  # the order of einsum's "ai,ai->a"
-    return X, xd, J, jdv
 
 
 def pair_model(geometry_model: pin.GeometryModel, pairs: Sequence[tuple[str, str]]) -> pin.GeometryModel:

@@ -1,17 +1,26 @@
-r"""Geometry pair distances through coal, for the pairs that bounding capsules cannot rule out.
+r"""Geometry pair distances behind a capsule broad phase, with a compiled narrow phase on polytopes.
 
-The same task as :class:`rmp.maps.GeometryPairDistance` (coal's exact distances between the convex hulls
-of link pairs, with the same Jacobian and curvature), at a fraction of the cost: a compiled broad phase
-(:func:`capsule_bounds`) bounds the distance of every pair from below with one capsule per geometry
-(:mod:`rmp.maps.capsule_bounds`),
+The same task as :class:`rmp.maps.GeometryPairDistance` (the exact distances between the convex hulls of
+link pairs, with the same Jacobian and curvature), at a fraction of the cost, in one compiled call per step:
 
-    d(G_a, G_b) >= |s_a - s_b| - r_a - r_b,
+1. broad phase (:func:`capsule_bounds`): one capsule per geometry (:mod:`rmp.maps.capsule_bounds`) bounds
+   the distance of every pair from below,
 
-and coal runs only on the pairs whose bound is under the cutoff (plus :data:`BROAD_MARGIN_M`). A pair that
-is skipped is farther than the cutoff, so it would not have been a task: the tasks are exactly those of
-:class:`~rmp.maps.GeometryPairDistance` with the same cutoff. Near the home pose of an arm no capsule pair
-is within a few centimetres, and a step costs the broad phase alone (about a microsecond for the Panda's 44
-pairs).
+       d(G_a, G_b) >= |s_a - s_b| - r_a - r_b,
+
+   and only the pairs whose bound is under the cutoff (plus :data:`BROAD_MARGIN_M`) are candidates. A pair
+   that is skipped is farther than the cutoff, so it would not have been a task;
+2. narrow phase (:func:`culled_terms`): on candidate pairs of polytopes (convex hulls and boxes,
+   :mod:`rmp.maps.convex_hulls`) the distance, witness points and normal come from a compiled GJK
+   (:mod:`rmp.kernels.gjk`, converged to a duality gap of :data:`GJK_TOLERANCE_M`); pairs of other shapes,
+   and polytopes that touch or overlap (within :data:`CONTACT_M`: the penetration depth needs EPA), go to
+   coal (``pin.computeDistance``) as in :class:`~rmp.maps.GeometryPairDistance`;
+3. the task terms of the pairs within the cutoff (:func:`rmp.maps.coal_distance.pair_terms`).
+
+The tasks are those of :class:`~rmp.maps.GeometryPairDistance` with the same cutoff; the distances agree
+with coal's to about 1e-9 m (the witness points may differ where they are not unique, e.g. on parallel
+faces). Near the home pose of an arm no capsule pair is within a few centimetres, and a step costs the broad
+phase alone (about a microsecond for the Panda's 44 pairs).
 """
 
 from __future__ import annotations
@@ -23,30 +32,37 @@ import numpy as np
 import pinocchio as pin
 
 from rmp.errors import InvalidGain
+from rmp.kernels.gjk import FAR, SEPARATED, gjk_distance
 from rmp.kernels.jit import inline, njit
 from rmp.kinematics import Kinematics
 from rmp.maps.base import TaskState, empty_state
 from rmp.maps.capsule_bounds import bounding_capsule
-from rmp.maps.coal_distance import pair_model, witness_state
+from rmp.maps.coal_distance import pair_model, pair_terms_into, witness_state
+from rmp.maps.convex_hulls import pack
 
 BROAD_MARGIN_M = 1e-6
-"""Pairs whose capsule bound is within this distance [m] over the cutoff also go to coal (round-off)."""
+"""Pairs whose capsule bound is within this distance [m] over the cutoff are also measured (round-off)."""
+GJK_TOLERANCE_M = 1e-10
+"""Duality gap [m] at which the compiled GJK stops (its distance is within it of the exact one)."""
+CONTACT_M = 1e-6
+"""Polytopes closer than this [m] (touching or overlapping) are measured by coal (signed distance)."""
 
 
 class CulledPairDistance:
     """Signed distances ``x_k = d(G_a, G_b)`` [m] of geometry pairs, culled by bounding capsules.
 
     Task map, Jacobian ``J = n^T (J_{w_b} - J_{w_a})`` and curvature ``Jdot q_dot ~= n^T (Jdot_{w_b} q_dot -
-    Jdot_{w_a} q_dot)`` as in :class:`rmp.maps.GeometryPairDistance` (``w_a, w_b`` coal's witness points,
+    Jdot_{w_a} q_dot)`` as in :class:`rmp.maps.GeometryPairDistance` (``w_a, w_b`` the witness points,
     ``n`` the unit normal from ``a`` to ``b``; the rotation of ``n`` and the sliding of the witness points are
-    neglected). Only pairs closer than ``cutoff`` [m] become tasks; coal (GJK/EPA to ``tolerance`` [m]) runs
-    only on the pairs whose capsule bound (module docstring) does not already put them beyond the cutoff.
+    neglected). Only pairs closer than ``cutoff`` [m] become tasks; only the pairs whose capsule bound
+    (module docstring) does not already put them beyond the cutoff are measured: by the compiled GJK on
+    polytopes, by coal (GJK/EPA to ``tolerance`` [m]) on other shapes and on touching or overlapping pairs.
 
-    After :meth:`compute`, ``pairs`` holds the indices of the tasks (into ``pair_names``), ``candidates`` the
-    pairs coal measured, ``bounds`` the capsule bound of every pair [m], ``min_bound`` the smallest of them,
-    and ``min_distance`` the smallest distance over all pairs at that state (exact; when no pair is within
-    the cutoff it is computed on first access, by coal on every pair, without touching the state of the
-    control step).
+    After :meth:`compute`, ``pairs`` holds the indices of the tasks (into ``pair_names``), ``witnesses``
+    their rows ``w_a, w_b, n`` (A, 3, 3), ``candidates`` the pairs measured, ``bounds`` the capsule bound of
+    every pair [m], ``min_bound`` the smallest of them, and ``min_distance`` the smallest distance over all
+    pairs at that state (exact; when no pair is within the cutoff it is computed on first access, by coal on
+    every pair, without touching the state of the control step).
     """
 
     def __init__(
@@ -64,11 +80,12 @@ class CulledPairDistance:
         self.tolerance = float(tolerance)
         self.pairs = np.zeros(0, dtype=int)
         self.candidates = np.zeros(0, dtype=int)
+        self.witnesses = np.zeros((0, 3, 3))
         self.min_bound = math.inf
         self._min, self._exact = math.inf, True
 
     def bind(self, kinematics: Kinematics) -> None:
-        """Fit the bounding capsules in the parent joints' frames; create the geometry data."""
+        """Fit the bounding capsules and pack the polytopes in the parent joints' frames; create the data."""
         model, objects = self.geometry_model, self.geometry_model.geometryObjects
         self.geometry_data = self._data()
         self._check_data = self._data()  # min_distance's own, so reading it never changes a step
@@ -77,9 +94,9 @@ class CulledPairDistance:
         cps = model.collisionPairs
         self._first = np.array([cp.first for cp in cps], dtype=np.int64)
         self._second = np.array([cp.second for cp in cps], dtype=np.int64)
-        self._joint_a = np.array([objects[cp.first].parentJoint for cp in cps], dtype=int)
-        self._joint_b = np.array([objects[cp.second].parentJoint for cp in cps], dtype=int)
-        G = len(objects)
+        self._joint_a = np.array([objects[cp.first].parentJoint for cp in cps], dtype=np.int64)
+        self._joint_b = np.array([objects[cp.second].parentJoint for cp in cps], dtype=np.int64)
+        G, P = len(objects), len(cps)
         self._joints = np.array([g.parentJoint for g in objects], dtype=np.int64)
         self._ends = np.empty((G, 2, 3))
         self._radii = np.empty(G)
@@ -87,9 +104,14 @@ class CulledPairDistance:
             a, b, r = bounding_capsule(obj.geometry)
             self._ends[g, 0], self._ends[g, 1] = obj.placement.act(a), obj.placement.act(b)
             self._radii[g] = r
+        self.hulls = pack(model)
         self._world = np.empty((G, 2, 3))
-        self._buffer = np.zeros(len(cps), dtype=np.int64)
-        self.bounds = np.full(len(cps), np.inf)
+        self._index = np.zeros((3, P), dtype=np.int64)  # candidates, left to coal, tasks (pair indices)
+        self._distances = np.zeros(P)
+        self._witnesses = np.zeros((2, P, 3, 3))  # per candidate, per task
+        self._terms = np.zeros((3, P, 1))  # x, x_dot, Jdot_v of the tasks
+        self._J = np.zeros((P, 1, kinematics.nv))
+        self.bounds = np.full(P, np.inf)
         self._q = np.zeros(kinematics.model.nq)
         self._nv = kinematics.nv
         self._empty = empty_state(1, self._nv)
@@ -106,54 +128,51 @@ class CulledPairDistance:
         if not len(self._first):
             return self._empty
         self._q[:] = kinematics.q
-        count, self.min_bound = capsule_bounds(
-            kinematics.joint_placements(),
-            self._joints,
-            self._ends,
-            self._radii,
-            self._first,
-            self._second,
-            self.cutoff + BROAD_MARGIN_M,
-            self._world,
-            self.bounds,
-            self._buffer,
-        )
+        h = self.hulls
+        count, self.min_bound, missing, A, closest = culled_terms(
+            kinematics.joint_placements(), self._joints, self._ends, self._radii, self._first, self._second,
+            self.cutoff + BROAD_MARGIN_M, self._world, self.bounds, self._index,
+            h.hulls, h.table, h.centres, h.vertices, h.neighbours, h.offsets, self._distances, self._witnesses,
+            self.cutoff, kinematics.Jt, kinematics.dJt, kinematics.v, kinematics.supports,
+            self._joint_a, self._joint_b, self._terms, self._J,
+        )  # fmt: skip
+        self.candidates = self._index[0, :count]
         if count == 0:
-            self.pairs = self.candidates = self._buffer[:0]
+            self.pairs, self.witnesses = self.candidates, self._witnesses[1, :0]
             self._min, self._exact = self.min_bound, False
             return self._empty
-        candidates = self._buffer[:count].copy()
-        self.candidates = candidates
+        if missing:
+            return self._with_coal(kinematics, count)
+        # exact when the closest measured pair is nearer than every bound left unmeasured
+        self._min, self._exact = closest, closest < self.cutoff + BROAD_MARGIN_M
+        self.pairs, self.witnesses = self._index[2, :A], self._witnesses[1, :A]
+        if A == 0:
+            return self._empty
+        terms = self._terms
+        return TaskState(terms[0, :A], terms[1, :A], self._J[:A], terms[2, :A])
+
+    def _with_coal(self, kinematics: Kinematics, count: int) -> TaskState:
+        """:meth:`compute`'s end when some candidates are left to coal: coal measures them, then the terms."""
         pin.updateGeometryPlacements(
             kinematics.model, kinematics.data, self.geometry_model, self.geometry_data
         )
-        results, model, data, cutoff = (
-            self.geometry_data.distanceResults,
-            self.geometry_model,
-            self.geometry_data,
-            self.cutoff,
-        )
-        distances, witnesses = np.empty(count), []
-        for i, k in enumerate(candidates.tolist()):
-            pin.computeDistance(model, data, k)
+        results, candidates = self.geometry_data.distanceResults, self.candidates
+        distances, witnesses = self._distances[:count], self._witnesses[0, :count]
+        for i in np.flatnonzero(self._index[1, :count]).tolist():
+            k = int(candidates[i])
+            pin.computeDistance(self.geometry_model, self.geometry_data, k)
             result = results[k]
-            distances[i] = distance = result.min_distance
-            if distance < cutoff:  # a task: its witness points and normal
-                witnesses += (result.getNearestPoint1(), result.getNearestPoint2(), result.normal)
+            distances[i] = result.min_distance
+            w = witnesses[i]
+            w[0], w[1], w[2] = result.getNearestPoint1(), result.getNearestPoint2(), result.normal
         closest = float(distances.min())
-        # exact when the closest measured pair is nearer than every bound left unmeasured
         self._min, self._exact = closest, closest < self.cutoff + BROAD_MARGIN_M
-        inside = distances < cutoff
-        self.pairs = candidates[inside]
-        if not witnesses:
+        inside = distances < self.cutoff
+        self.pairs, self.witnesses = candidates[inside], witnesses[inside]
+        if not len(self.pairs):
             return self._empty
         return witness_state(
-            kinematics,
-            np.concatenate(witnesses).reshape(-1, 3, 3),
-            self.pairs,
-            distances[inside],
-            self._joint_a,
-            self._joint_b,
+            kinematics, self.witnesses, self.pairs, distances[inside], self._joint_a, self._joint_b
         )
 
     @property
@@ -170,6 +189,71 @@ class CulledPairDistance:
 
     def __repr__(self) -> str:
         return f"CulledPairDistance({len(self.pair_names)} pairs, cutoff={self.cutoff})"
+
+
+@njit
+def culled_terms(
+    T, joints, ends, radii, first, second, threshold, world, bounds, index,
+    hulls, table, centres, vertices, neighbours, offsets, distances, witnesses,
+    cutoff, Jt, dJt, v, supports, joint_a, joint_b, terms, J,
+):  # fmt: skip
+    """Broad phase, compiled narrow phase and task terms of one step (module docstring).
+
+    The arguments up to ``bounds`` are :func:`capsule_bounds`' (its ``candidates`` are ``index[0]``);
+    ``hulls .. offsets`` the packed polytopes (:class:`rmp.maps.convex_hulls.PackedHulls`); the outputs are
+    written for the candidates in their order: ``distances`` (P,) [m], ``witnesses[0]`` (P, 3, 3) (rows
+    ``w_a, w_b, n``), ``index[1]`` (P,) (1: left to coal). Then, if no candidate was left to coal, the tasks
+    (candidates within ``cutoff`` [m]): their pair indices ``index[2]``, witnesses ``witnesses[1]`` and the
+    terms of :func:`~rmp.maps.coal_distance.pair_terms` (kinematics ``Jt, dJt, v, supports``, parent joints
+    ``joint_a, joint_b`` of every pair): ``terms`` (3, P, 1) ``x, x_dot, Jdot_v`` and ``J`` (P, 1, nv).
+
+    Returns:
+        ``(candidates, smallest bound [m], left to coal, tasks A, smallest candidate distance [m])`` (``A``
+        and the distance only when none is left to coal).
+
+    """
+    candidates, fallback, tasks = index[0], index[1], index[2]
+    n, best = capsule_bounds(T, joints, ends, radii, first, second, threshold, world, bounds, candidates)
+    work, pair, d0 = np.empty((4, 10)), np.empty((2, 4), dtype=np.int64), np.empty(3)
+    missing, closest = 0, np.inf
+    for i in range(n):
+        k = candidates[i]
+        a, b = first[k], second[k]
+        fallback[i] = 1
+        if hulls[a, 1] > 0 and hulls[b, 1] > 0:
+            Ta, Tb = T[joints[a]], T[joints[b]]
+            # first direction: between the closest points of the capsules' segments (or of the centres)
+            g0, g1, g2 = segment_gap(world[a, 0], world[a, 1], world[b, 0], world[b, 1])
+            d0[0], d0[1], d0[2] = -g0, -g1, -g2
+            if g0 * g0 + g1 * g1 + g2 * g2 <= 1e-12:
+                for r in range(3):
+                    d0[r] = Tb[r, 3] - Ta[r, 3]
+                    for c in range(3):
+                        d0[r] += Tb[r, c] * centres[b, c] - Ta[r, c] * centres[a, c]
+            status, d, _ = gjk_distance(
+                vertices, neighbours, offsets, hulls, table, a, Ta, b, Tb, d0, CONTACT_M, threshold,
+                GJK_TOLERANCE_M, witnesses[0, i], work, pair,
+            )  # fmt: skip
+            if status == SEPARATED or status == FAR:  # FAR: a lower bound beyond the threshold, no task
+                distances[i] = d
+                fallback[i] = 0
+            if status == SEPARATED:
+                closest = min(closest, d)
+        missing += fallback[i]
+    if missing:
+        return n, best, missing, 0, np.nan
+    A = 0
+    for i in range(n):
+        if distances[i] < cutoff:
+            tasks[A] = candidates[i]
+            witnesses[1, A] = witnesses[0, i]
+            terms[0, A, 0] = distances[i]
+            A += 1
+    pair_terms_into(
+        Jt, dJt, v, supports, joint_a[tasks[:A]], joint_b[tasks[:A]], witnesses[1, :A], terms[0, :A, 0],
+        terms[0], terms[1], J, terms[2],
+    )  # fmt: skip
+    return n, best, 0, A, closest
 
 
 @njit
@@ -216,6 +300,13 @@ def capsule_bounds(T, joints, ends, radii, first, second, threshold, world, boun
 @inline
 def segment_distance(p1, q1, p2, q2):
     """Distance [m] between the segments ``[p1, q1]`` and ``[p2, q2]`` (closest points by clamped lines)."""
+    w0, w1, w2 = segment_gap(p1, q1, p2, q2)
+    return math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+
+
+@inline
+def segment_gap(p1, q1, p2, q2):
+    """``c_1 - c_2`` (3 floats) for the closest points ``c_1`` of ``[p1, q1]`` and ``c_2`` of ``[p2, q2]``."""
     d10, d11, d12 = q1[0] - p1[0], q1[1] - p1[1], q1[2] - p1[2]
     d20, d21, d22 = q2[0] - p2[0], q2[1] - p2[1], q2[2] - p2[2]
     r0, r1, r2 = p1[0] - p2[0], p1[1] - p2[1], p1[2] - p2[2]
@@ -242,4 +333,4 @@ def segment_distance(p1, q1, p2, q2):
     w0 = r0 + d10 * s - d20 * t
     w1 = r1 + d11 * s - d21 * t
     w2 = r2 + d12 * s - d22 * t
-    return math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    return w0, w1, w2

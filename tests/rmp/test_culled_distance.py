@@ -76,20 +76,79 @@ def test_bounds_never_exceed_coal_distances(every_robot):
         assert np.all(culled.bounds <= distances + 1e-9)
 
 
+def _agree(culled, got, reference, want):
+    """Same pairs, distances and normals within 1e-8, ``n . (w_b - w_a) = x``; ``J`` and ``Jdot v`` equal
+    where the witness points are coal's (they are not unique on parallel faces). Returns the distance error."""
+    np.testing.assert_array_equal(culled.pairs, reference.pairs)
+    if not len(culled.pairs):
+        return 0.0
+    np.testing.assert_allclose(got.x, want.x, rtol=0, atol=1e-8)
+    results = reference.geometry_data.distanceResults
+    theirs = np.array(
+        [[r.getNearestPoint1(), r.getNearestPoint2(), r.normal] for r in (results[k] for k in reference.pairs.tolist())]
+    )
+    ours = culled.witnesses
+    np.testing.assert_allclose(np.einsum("ai,ai->a", ours[:, 2], ours[:, 1] - ours[:, 0]), got.x[:, 0], atol=1e-12)
+    separated = want.x[:, 0] > 1e-6  # coal's normal at its 1e-9 m tolerance: to ~1e-6 at millimetres
+    np.testing.assert_allclose(ours[separated, 2], theirs[separated, 2], atol=1e-5)
+    same = np.abs(ours - theirs).max(axis=(1, 2)) < 1e-9
+    np.testing.assert_allclose(got.J[same], want.J[same], rtol=0, atol=1e-7)
+    np.testing.assert_allclose(got.Jdv[same], want.Jdv[same], rtol=0, atol=1e-7)
+    np.testing.assert_allclose(got.xd[same], want.xd[same], rtol=0, atol=1e-7)
+    return float(np.abs(got.x - want.x).max())
+
+
 def test_same_tasks_as_coal_on_every_pair(every_robot):
-    """From the same (cold) start, the task state is coal's on all pairs, bit for bit, and the minimum too."""
+    """From the same (cold) start: coal's pairs, distances to 1e-8 m, and the same minimum."""
     active = 0
     for q, v in _states(every_robot, 25, seed=1):
         kin, culled, reference = _maps(every_robot)
         kin.compute(q, v)
         got, want = culled.compute(kin), reference.compute(kin)
-        np.testing.assert_array_equal(culled.pairs, reference.pairs)
-        for a, b in zip(got, want, strict=True):
-            np.testing.assert_array_equal(a, b)
-        assert culled.min_distance == reference.min_distance
+        _agree(culled, got, reference, want)
+        assert culled.min_distance == pytest.approx(reference.min_distance, abs=1e-8)
         assert set(culled.pairs.tolist()) <= set(culled.candidates.tolist())
         active += len(culled.pairs) > 0
     assert active > 0  # the check saw tasks, not only empty states
+
+
+@pytest.mark.parametrize("which", ["panda", "ur5_path_robot"])
+def test_compiled_narrow_phase_near_self_contact(which, request):
+    """Seeded states with pairs within the cutoff, one map stepped through them: coal's tasks every step;
+    the polytope pairs measured by the compiled GJK, touching ones by coal."""
+    robot = request.getfixturevalue(which)
+    kin, culled, reference = _maps(robot)
+    compiled = contacts = 0
+    for q, v in _states(robot, 150, seed=7):
+        kin.compute(q, v)
+        got, want = culled.compute(kin), reference.compute(kin)
+        _agree(culled, got, reference, want)
+        count = len(culled.candidates)
+        left = culled._index[1, :count].astype(bool)
+        polytopes = culled.hulls.count[culled._first[culled.candidates]] > 0
+        polytopes &= culled.hulls.count[culled._second[culled.candidates]] > 0
+        distances = np.array([reference.geometry_data.distanceResults[k].min_distance for k in culled.candidates.tolist()])
+        assert np.all(left[polytopes] == (distances[polytopes] <= 1e-6))  # only contacts go to coal
+        compiled += int(np.sum(polytopes & ~left & (distances < CUTOFF)))
+        contacts += int(np.sum(left))
+    assert compiled > 20 and contacts > 0
+
+
+def test_overlapping_pair_falls_back_to_coal(panda):
+    """Two links pushed into each other: left to coal, so coal's penetration depth (negative) and terms."""
+    kin, culled, reference = _maps(panda)
+    for q, v in _states(panda, 300, seed=8):
+        kin.compute(q, v)
+        got, want = culled.compute(kin), reference.compute(kin)
+        if len(culled.pairs) and want.x.min() < -1e-3:
+            break
+    else:
+        pytest.fail("no random state with overlapping links")
+    inside = want.x[:, 0] < 0.0
+    assert np.all(culled._index[1, : len(culled.candidates)][np.isin(culled.candidates, culled.pairs[inside])])
+    np.testing.assert_allclose(got.x[inside], want.x[inside], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got.J[inside], want.J[inside], rtol=0, atol=1e-12)
+    _agree(culled, got, reference, want)
 
 
 def test_far_states_skip_coal_and_still_know_the_minimum(panda):
@@ -170,16 +229,16 @@ def test_curvature_is_the_material_point_term(path_robot, seed):  # noqa: F811
     kin, culled, _ = _maps(path_robot)
     kin.compute(q, v)
     state = culled.compute(kin)
-    results = culled.geometry_data.distanceResults
+    witnesses = culled.witnesses.copy()
     data, model = path_robot.model.createData(), path_robot.model
     for i, k in enumerate(culled.pairs.tolist()):
-        r = results[k]
+        wa, wb, normal = witnesses[i]
         pair = culled.geometry_model.collisionPairs[k]
         joints = [culled.geometry_model.geometryObjects[g].parentJoint for g in (pair.first, pair.second)]
         pin.forwardKinematics(model, data, q)
         local = [
             data.oMi[j].actInv(p)
-            for j, p in zip(joints, (r.getNearestPoint1(), r.getNearestPoint2()), strict=True)
+            for j, p in zip(joints, (wa, wb), strict=True)
         ]
 
         def velocities(t, joints=joints, local=local):
@@ -193,11 +252,12 @@ def test_curvature_is_the_material_point_term(path_robot, seed):  # noqa: F811
 
         (pa, pb), (ma, mb) = velocities(H), velocities(-H)
         accel_a, accel_b = (pa - ma) / (2 * H), (pb - mb) / (2 * H)
-        assert state.Jdv[i, 0] == pytest.approx(r.normal @ (accel_b - accel_a), abs=1e-5)
+        assert state.Jdv[i, 0] == pytest.approx(normal @ (accel_b - accel_a), abs=1e-5)
 
 
 def test_leaf_uses_the_culled_map_and_takes_the_reference_map(panda):
-    """The default leaf and the leaf on the all-pairs map give the same acceleration, state by state."""
+    """The default leaf and the leaf on the all-pairs map give the same acceleration (to the round-off of
+    the distances, where the witness points are the same), state by state."""
 
     def flows():
         default = rmp.leaves.SelfCollisionAvoidance()
@@ -212,8 +272,15 @@ def test_leaf_uses_the_culled_map_and_takes_the_reference_map(panda):
     active = 0
     for q, v in _states(panda, 40, seed=3):
         culled, every = flows()
-        np.testing.assert_array_equal(culled.step(q, v), every.step(q, v))
-        assert culled.leaves[0].last_min_distance == every.leaves[0].last_min_distance
+        a, b = culled.step(q, v), every.step(q, v)
+        ours, theirs = culled.leaves[0].map, every.leaves[0].map
+        unique = all(
+            np.allclose(w[:2], [r.getNearestPoint1(), r.getNearestPoint2()], atol=1e-9)
+            for w, r in zip(ours.witnesses, (theirs.geometry_data.distanceResults[k] for k in theirs.pairs.tolist()))
+        )
+        if unique:
+            np.testing.assert_allclose(a, b, rtol=1e-6, atol=1e-6)
+        assert culled.leaves[0].last_min_distance == pytest.approx(every.leaves[0].last_min_distance, abs=1e-8)
         active += culled.leaves[0].last.task.count > 0
     assert active > 0
 
@@ -231,12 +298,9 @@ def test_unknown_geometry_is_a_typed_error(panda):
         CulledPairDistance(panda.collision_model, [("panda_link0_0", "nope")])
 
 
-def _numpy_pair_state(kin, results, active, x, joint_a, joint_b):
+def _numpy_pair_state(kin, witnesses, active, x, joint_a, joint_b):
     """The task terms in numpy (point terms, differences, ``einsum``): the compiled terms' reference."""
-    chosen = [results[k] for k in active.tolist()]
-    wa = np.array([r.getNearestPoint1() for r in chosen])
-    wb = np.array([r.getNearestPoint2() for r in chosen])
-    n = np.array([r.normal for r in chosen])
+    wa, wb, n = witnesses[:, 0], witnesses[:, 1], witnesses[:, 2]
     p_dot, J, jdv = kin.point_terms(
         np.concatenate([joint_a[active], joint_b[active]]), np.concatenate([wa, wb])
     )
@@ -256,9 +320,9 @@ def test_compiled_pair_terms_are_the_numpy_terms(every_robot):
         got = culled.compute(kin)
         if not len(culled.pairs):
             continue
-        results = culled.geometry_data.distanceResults
-        x = np.array([results[k].min_distance for k in culled.pairs.tolist()])
-        want = _numpy_pair_state(kin, results, culled.pairs, x, culled._joint_a, culled._joint_b)
+        want = _numpy_pair_state(
+            kin, culled.witnesses, culled.pairs, got.x[:, 0].copy(), culled._joint_a, culled._joint_b
+        )
         for a, b in zip(got, want, strict=True):
             np.testing.assert_array_equal(a, b)
         active += 1
