@@ -8,22 +8,21 @@ points of ``D`` towards the origin, with only the support function of ``D``,
 
     s_D(u) = argmax_{x in D} u . x = s_B(u) - s_A(-u),
 
-each vertex of ``W`` remembered as its pair ``(a_i, b_i)`` (``s_D(-v)``: ``a`` highest along ``v``, ``b``
-lowest). Each iteration takes ``v``, the point of
+each vertex of ``W`` remembered as its pair ``(a_i, b_i)``. Each iteration takes ``v``, the point of
 ``conv W`` closest to the origin (barycentric weights ``lambda_i``, ``v = sum_i lambda_i (b_i - a_i)``),
-the support point ``w = s_D(-v)``, and stops when the duality gap
+the support point ``w = s_D(-v)`` (``a`` highest along ``v``, ``b`` lowest), and stops when the duality gap
 
     |v| - (v . w) / |v| <= tol
 
 (``|v|`` bounds the distance from above, ``v . w / |v|`` from below, since ``x . v >= w . v`` for every
 ``x in D``), or when ``w`` is already a vertex of ``W`` (no progress: on polytopes GJK ends there exactly),
-or, when only near pairs matter, as soon as the lower bound exceeds a given distance.
-Otherwise ``w`` joins ``W`` and ``W`` shrinks to the smallest face of ``conv W`` holding the new closest point:
-the signed volume sub-algorithm (Montanari, Petrinic and Barbieri, 2017): the origin's barycentric
-coordinates in a tetrahedron are ratios of signed volumes ``V(s_i -> 0) / V``; in a triangle (the origin
-projected on its plane, then on the coordinate plane of the largest normal component) ratios of signed
-areas; on a segment the clamped line parameter. When every coordinate has the sign of the whole, the
-closest point is inside; otherwise it is on the closest of the faces (edges) the origin is outside of.
+or, when only near pairs matter, as soon as the lower bound exceeds a given distance. Otherwise ``w``
+joins ``W`` and ``W`` shrinks to the smallest face of ``conv W`` holding the new closest point: the signed
+volume sub-algorithm (Montanari, Petrinic and Barbieri, 2017): the origin's barycentric coordinates in a
+tetrahedron are ratios of signed volumes ``V(s_i -> 0) / V``; in a triangle (the origin projected on its
+plane, then on the coordinate plane of the largest normal component) ratios of signed areas; on a segment
+the clamped line parameter. When every coordinate has the sign of the whole, the closest point is inside;
+otherwise it is on the closest of the faces (edges) the origin is beyond.
 Witnesses: ``w_a = sum_i lambda_i a_i``, ``w_b = sum_i lambda_i b_i``.
 
 Support functions of a vertex set ``{p_k}`` rigidly placed by ``(R, t)``: ``s(u) = R p_* + t`` with
@@ -34,8 +33,8 @@ vertex a cube map of directions (:func:`cube_cell`, filled when the polytopes ar
 direction: a step or two from the answer.
 
 When the polytopes touch or overlap (``|v| <= contact`` [m], or the origin inside a tetrahedron) the
-distance is not computed here: :func:`gjk_distance` returns a negative flag and the caller computes the
-signed distance otherwise (penetration depth needs EPA).
+distance is not computed here: :func:`gjk_distance` returns :data:`CONTACT` and the caller computes the
+signed distance otherwise (a penetration depth needs EPA).
 """
 
 from __future__ import annotations
@@ -72,8 +71,11 @@ def cube_directions() -> np.ndarray:
 
 @inline
 def cube_cell(x, y, z):
-    """The cube map cell of the direction ``(x, y, z)``: its largest component picks the face (axis and
-    sign), the other two divided by it (in ``[-1, 1]``) the cell on the face."""
+    """The cube map cell of the direction ``(x, y, z)``.
+
+    Its largest component picks the face (axis and sign), the other two divided by it (in ``[-1, 1]``) the
+    cell on the face.
+    """
     ax, ay, az = abs(x), abs(y), abs(z)
     if ax >= ay and ax >= az:
         face, m, u, w = (0 if x >= 0.0 else 1), ax, y, z
@@ -148,7 +150,7 @@ def _segment(W, i, j):
 
 @njit
 def _triangle(W, i, j, k):
-    """Closest point of the triangle ``W_i W_j W_k`` to the origin: ``(|v|^2, lambda_i, lambda_j, lambda_k)``."""
+    """Closest point of the triangle ``W_i W_j W_k`` to the origin: ``(|v|^2, l_i, l_j, l_k)``."""
     e0, e1, e2 = W[j, 0] - W[i, 0], W[j, 1] - W[i, 1], W[j, 2] - W[i, 2]
     f0, f1, f2 = W[k, 0] - W[i, 0], W[k, 1] - W[i, 1], W[k, 2] - W[i, 2]
     n0, n1, n2 = e1 * f2 - e2 * f1, e2 * f0 - e0 * f2, e0 * f1 - e1 * f0
@@ -240,14 +242,17 @@ def gjk_distance(
         hulls: (G, 3) per polytope its first vertex, number of vertices, and 1 if its support climbs the
             adjacency (0: scans every vertex).
         table: (G, 6 CUBE^2) per polytope and cube map cell, the vertex highest along the cell's centre.
-        ga, gb: the polytopes ``A`` and ``B`` (rows of ``hulls``).
-        Ta, Tb: world placements (4, 4) of the polytopes' frames.
+        ga: the polytope ``A`` (a row of ``hulls``).
+        Ta: its world placement (4, 4) (of the frame of its vertices).
+        gb: the polytope ``B``.
+        Tb: its world placement.
         d0: (3,) a first guess of the direction from ``A`` to ``B`` (any non-zero vector).
         contact: distance [m] at or below which the pair counts as touching.
         far: distance [m] beyond which the exact distance is not needed (``inf``: always computed).
         tol: duality gap [m] at which the distance is converged.
         out: (3, 3) output: rows ``w_a``, ``w_b`` (world) [m] and the unit normal ``n`` from ``A`` to ``B``.
-        work: scratch (4, 10) floats; index: scratch (2, 4) integers (the simplex).
+        work: scratch (4, 10) floats (the simplex).
+        index: scratch (2, 4) integers (its vertices' indices).
 
     Returns:
         ``(status, distance [m], iterations)``: :data:`SEPARATED` with the distance and ``out`` written;

@@ -1,9 +1,9 @@
 r"""The vertices of a geometry model's convex shapes, packed for the compiled GJK (:mod:`rmp.kernels.gjk`).
 
-Convex hulls (``coal.ConvexBase``, e.g. ``coal.Convex``: their ``points``) and boxes (their eight corners) without a swept-sphere
-radius are polytopes given by their vertices; every other shape (meshes, spheres, cylinders, capsules, ...)
-is left to coal. Each polytope's vertices are stored in its parent joint's frame (the geometry placement
-folded in), so a joint placement ``T_j`` maps them to the world, with:
+Convex hulls (``coal.ConvexBase``, e.g. ``coal.Convex``: their ``points``) and boxes (their eight corners)
+without a swept-sphere radius are polytopes given by their vertices; every other shape (meshes, spheres,
+cylinders, capsules, ...) is left to coal. Each polytope's vertices are stored in its parent joint's frame
+(the geometry placement folded in), so a joint placement ``T_j`` maps them to the world, with:
 
 - the vertex adjacency of hulls of more than :data:`SCAN_VERTICES` vertices (coal's ``neighbors``), for the
   support function's hill climbing; kept only when it is symmetric, every vertex has at least three

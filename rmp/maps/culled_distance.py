@@ -132,7 +132,8 @@ class CulledPairDistance:
         count, self.min_bound, missing, A, closest = culled_terms(
             kinematics.joint_placements(), self._joints, self._ends, self._radii, self._first, self._second,
             self.cutoff + BROAD_MARGIN_M, self._world, self.bounds, self._index,
-            h.hulls, h.table, h.centres, h.vertices, h.neighbours, h.offsets, self._distances, self._witnesses,
+            h.hulls, h.table, h.centres, h.vertices, h.neighbours, h.offsets,
+            self._distances, self._witnesses,
             self.cutoff, kinematics.Jt, kinematics.dJt, kinematics.v, kinematics.supports,
             self._joint_a, self._joint_b, self._terms, self._J,
         )  # fmt: skip

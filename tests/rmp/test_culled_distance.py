@@ -77,18 +77,21 @@ def test_bounds_never_exceed_coal_distances(every_robot):
 
 
 def _agree(culled, got, reference, want):
-    """Same pairs, distances and normals within 1e-8, ``n . (w_b - w_a) = x``; ``J`` and ``Jdot v`` equal
-    where the witness points are coal's (they are not unique on parallel faces). Returns the distance error."""
+    """Same pairs, distances within 1e-8 m, normals, ``n . (w_b - w_a) = x``; ``J`` and ``Jdot v`` equal
+    where the witness points are coal's (they are not unique on parallel faces).
+
+    Returns the largest distance error [m].
+    """
     np.testing.assert_array_equal(culled.pairs, reference.pairs)
     if not len(culled.pairs):
         return 0.0
     np.testing.assert_allclose(got.x, want.x, rtol=0, atol=1e-8)
     results = reference.geometry_data.distanceResults
-    theirs = np.array(
-        [[r.getNearestPoint1(), r.getNearestPoint2(), r.normal] for r in (results[k] for k in reference.pairs.tolist())]
-    )
+    chosen = [results[k] for k in reference.pairs.tolist()]
+    theirs = np.array([[r.getNearestPoint1(), r.getNearestPoint2(), r.normal] for r in chosen])
     ours = culled.witnesses
-    np.testing.assert_allclose(np.einsum("ai,ai->a", ours[:, 2], ours[:, 1] - ours[:, 0]), got.x[:, 0], atol=1e-12)
+    gap = np.einsum("ai,ai->a", ours[:, 2], ours[:, 1] - ours[:, 0])
+    np.testing.assert_allclose(gap, got.x[:, 0], rtol=0, atol=1e-12)
     separated = want.x[:, 0] > 1e-6  # coal's normal at its 1e-9 m tolerance: to ~1e-6 at millimetres
     np.testing.assert_allclose(ours[separated, 2], theirs[separated, 2], atol=1e-5)
     same = np.abs(ours - theirs).max(axis=(1, 2)) < 1e-9
@@ -127,7 +130,8 @@ def test_compiled_narrow_phase_near_self_contact(which, request):
         left = culled._index[1, :count].astype(bool)
         polytopes = culled.hulls.count[culled._first[culled.candidates]] > 0
         polytopes &= culled.hulls.count[culled._second[culled.candidates]] > 0
-        distances = np.array([reference.geometry_data.distanceResults[k].min_distance for k in culled.candidates.tolist()])
+        results = reference.geometry_data.distanceResults
+        distances = np.array([results[k].min_distance for k in culled.candidates.tolist()])
         assert np.all(left[polytopes] == (distances[polytopes] <= 1e-6))  # only contacts go to coal
         compiled += int(np.sum(polytopes & ~left & (distances < CUTOFF)))
         contacts += int(np.sum(left))
@@ -145,7 +149,8 @@ def test_overlapping_pair_falls_back_to_coal(panda):
     else:
         pytest.fail("no random state with overlapping links")
     inside = want.x[:, 0] < 0.0
-    assert np.all(culled._index[1, : len(culled.candidates)][np.isin(culled.candidates, culled.pairs[inside])])
+    left = culled._index[1, : len(culled.candidates)]
+    assert np.all(left[np.isin(culled.candidates, culled.pairs[inside])])
     np.testing.assert_allclose(got.x[inside], want.x[inside], rtol=0, atol=1e-12)
     np.testing.assert_allclose(got.J[inside], want.J[inside], rtol=0, atol=1e-12)
     _agree(culled, got, reference, want)
@@ -236,10 +241,7 @@ def test_curvature_is_the_material_point_term(path_robot, seed):  # noqa: F811
         pair = culled.geometry_model.collisionPairs[k]
         joints = [culled.geometry_model.geometryObjects[g].parentJoint for g in (pair.first, pair.second)]
         pin.forwardKinematics(model, data, q)
-        local = [
-            data.oMi[j].actInv(p)
-            for j, p in zip(joints, (wa, wb), strict=True)
-        ]
+        local = [data.oMi[j].actInv(p) for j, p in zip(joints, (wa, wb), strict=True)]
 
         def velocities(t, joints=joints, local=local):
             qq = q + t * v
@@ -269,20 +271,23 @@ def test_leaf_uses_the_culled_map_and_takes_the_reference_map(panda):
     culled, every = flows()
     assert isinstance(culled.leaves[0].map, CulledPairDistance)
     assert isinstance(every.leaves[0].map, GeometryPairDistance)
-    active = 0
+    active = compared = 0
     for q, v in _states(panda, 40, seed=3):
         culled, every = flows()
         a, b = culled.step(q, v), every.step(q, v)
         ours, theirs = culled.leaves[0].map, every.leaves[0].map
+        results = [theirs.geometry_data.distanceResults[k] for k in theirs.pairs.tolist()]
         unique = all(
             np.allclose(w[:2], [r.getNearestPoint1(), r.getNearestPoint2()], atol=1e-9)
-            for w, r in zip(ours.witnesses, (theirs.geometry_data.distanceResults[k] for k in theirs.pairs.tolist()))
+            for w, r in zip(ours.witnesses, results, strict=True)
         )
         if unique:
             np.testing.assert_allclose(a, b, rtol=1e-6, atol=1e-6)
-        assert culled.leaves[0].last_min_distance == pytest.approx(every.leaves[0].last_min_distance, abs=1e-8)
+            compared += 1
+        closest = every.leaves[0].last_min_distance
+        assert culled.leaves[0].last_min_distance == pytest.approx(closest, abs=1e-8)
         active += culled.leaves[0].last.task.count > 0
-    assert active > 0
+    assert active > 0 and compared > 0
 
 
 def test_no_pairs_no_tasks(panda):

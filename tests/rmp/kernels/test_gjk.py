@@ -64,7 +64,7 @@ def _hull(rng, count, scale):
 
 
 def _check_witnesses(h, Ta, Tb, d, out):
-    """``n . (w_b - w_a) = d``, ``|n| = 1``, and ``w_a`` (``w_b``) is A's highest (B's lowest) point along ``n``."""
+    """``n . (w_b - w_a) = d``, ``|n| = 1``; ``w_a`` (``w_b``) is A's highest (B's lowest) point on ``n``."""
     wa, wb, n = out
     assert np.linalg.norm(n) == pytest.approx(1.0, abs=1e-12)
     assert n @ (wb - wa) == pytest.approx(d, abs=1e-12)
@@ -85,7 +85,8 @@ def test_distances_are_coals_on_random_hulls(seed, count_a, count_b, gap):
     """Random hulls, random placements: SEPARATED with coal's distance (1e-8 m) and valid witnesses, or
     CONTACT where coal finds them touching; the scanned support gives the same distance."""
     rng = np.random.default_rng(seed)
-    (a, _), (b, _) = _hull(rng, count_a, rng.uniform(0.01, 0.1, 3)), _hull(rng, count_b, rng.uniform(0.01, 0.1, 3))
+    a, _ = _hull(rng, count_a, rng.uniform(0.01, 0.1, 3))
+    b, _ = _hull(rng, count_b, rng.uniform(0.01, 0.1, 3))
     h = _packed(a, b)
     Ta, Tb = _placement(rng, np.zeros(3)), _placement(rng, gap * rng.normal(size=3))
     status, d, out, _ = _gjk(h, Ta, Tb)
@@ -120,7 +121,7 @@ def test_boxes_and_hulls_on_parallel_faces():
 
 
 def test_overlapping_hulls_are_contacts():
-    """A hull against a copy of itself shifted by less than its size: CONTACT (left to coal), never a distance."""
+    """A hull against a copy of itself shifted by less than its size: CONTACT (left to coal), no distance."""
     rng = np.random.default_rng(4)
     hull, _ = _hull(rng, 80, np.array([0.05, 0.04, 0.03]))
     h = _packed(hull, hull)
@@ -133,7 +134,7 @@ def test_overlapping_hulls_are_contacts():
 
 
 def test_far_pairs_stop_at_a_lower_bound():
-    """With ``far`` below the distance GJK stops early with a lower bound above ``far`` and below the distance."""
+    """With ``far`` below the distance GJK stops early, at a lower bound between ``far`` and the distance."""
     rng = np.random.default_rng(5)
     a, _ = _hull(rng, 60, np.array([0.05, 0.04, 0.03]))
     b, _ = _hull(rng, 60, np.array([0.05, 0.04, 0.03]))
@@ -162,7 +163,7 @@ def test_cube_map_cells_and_directions_agree():
 
 
 def test_which_shapes_are_polytopes():
-    """Boxes give their corners; hulls their points and (when large) their adjacency; others are left to coal."""
+    """Boxes give their corners; hulls their points and (when large) adjacency; others are left to coal."""
     corners, adjacency = polytope(coal.Box(0.2, 0.1, 0.4))
     assert adjacency is None and corners.shape == (8, 3)
     np.testing.assert_allclose(np.abs(corners), np.tile([0.1, 0.05, 0.2], (8, 1)))
