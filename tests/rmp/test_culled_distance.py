@@ -332,3 +332,33 @@ def test_compiled_pair_terms_are_the_numpy_terms(every_robot):
             np.testing.assert_array_equal(a, b)
         active += 1
     assert active > 0
+
+
+@pytest.mark.parametrize("which", ["panda", "ur5_path_robot"])
+def test_chain_jacobian_by_the_node_check(which, request):
+    """``rmp.maps.check`` on a node over the culled map: the chained Jacobian of the compiled distances
+    agrees with 5-point differences in ``q`` (1e-6) wherever it does for coal's map (at a few states the
+    closest features change within the stencil: the error is then coal's too)."""
+    robot = request.getfixturevalue(which)
+    checked = 0
+    for q, v in _states(robot, 200, seed=9):
+        kin, culled, _ = _maps(robot)
+        kin.compute(q, v)
+        state = culled.compute(kin)
+        if not state.count or state.x.min() < 1e-3:
+            continue
+        errors = []
+        for task_map in (
+            culled,
+            GeometryPairDistance(robot.collision_model, robot.self_collision_pairs, CUTOFF),
+        ):
+            node = rmp.maps.Node(task_map, lambda x: x, lambda x: np.eye(1), name="pairs")
+            errors.append(rmp.maps.check(node, q, v, robot=robot).chain_jacobian)
+        ours, coals = errors
+        if np.isnan(coals):  # a pair crossed the cutoff within the stencil
+            continue
+        assert ours < max(1e-6, 1.001 * coals), (ours, coals)
+        checked += ours < 1e-6
+        if checked == 4:
+            break
+    assert checked > 0
