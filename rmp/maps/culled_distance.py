@@ -112,6 +112,13 @@ class CulledPairDistance:
         self._terms = np.zeros((3, P, 1))  # x, x_dot, Jdot_v of the tasks
         self._J = np.zeros((P, 1, kinematics.nv))
         self.bounds = np.full(P, np.inf)
+        h = self.hulls
+        self._arguments = (  # culled_terms' arguments after the kinematics, made once
+            self._joints, self._ends, self._radii, self._first, self._second, self._joint_a, self._joint_b,
+            self.cutoff + BROAD_MARGIN_M, self.cutoff,
+            h.hulls, h.table, h.centres, h.vertices, h.neighbours, h.offsets,
+            self._world, self.bounds, self._index, self._distances, self._witnesses, self._terms, self._J,
+        )  # fmt: skip
         self._q = np.zeros(kinematics.model.nq)
         self._nv = kinematics.nv
         self._empty = empty_state(1, self._nv)
@@ -128,15 +135,14 @@ class CulledPairDistance:
         if not len(self._first):
             return self._empty
         self._q[:] = kinematics.q
-        h = self.hulls
         count, self.min_bound, missing, A, closest = culled_terms(
-            kinematics.joint_placements(), self._joints, self._ends, self._radii, self._first, self._second,
-            self.cutoff + BROAD_MARGIN_M, self._world, self.bounds, self._index,
-            h.hulls, h.table, h.centres, h.vertices, h.neighbours, h.offsets,
-            self._distances, self._witnesses,
-            self.cutoff, kinematics.Jt, kinematics.dJt, kinematics.v, kinematics.supports,
-            self._joint_a, self._joint_b, self._terms, self._J,
-        )  # fmt: skip
+            kinematics.joint_placements(),
+            kinematics.Jt,
+            kinematics.dJt,
+            kinematics.v,
+            kinematics.supports,
+            *self._arguments,
+        )
         self.candidates = self._index[0, :count]
         if count == 0:
             self.pairs, self.witnesses = self.candidates, self._witnesses[1, :0]
@@ -194,19 +200,21 @@ class CulledPairDistance:
 
 @njit
 def culled_terms(
-    T, joints, ends, radii, first, second, threshold, world, bounds, index,
-    hulls, table, centres, vertices, neighbours, offsets, distances, witnesses,
-    cutoff, Jt, dJt, v, supports, joint_a, joint_b, terms, J,
+    T, Jt, dJt, v, supports, joints, ends, radii, first, second, joint_a, joint_b, threshold, cutoff,
+    hulls, table, centres, vertices, neighbours, offsets,
+    world, bounds, index, distances, witnesses, terms, J,
 ):  # fmt: skip
     """Broad phase, compiled narrow phase and task terms of one step (module docstring).
 
-    The arguments up to ``bounds`` are :func:`capsule_bounds`' (its ``candidates`` are ``index[0]``);
+    ``T`` (joint placements), ``joints .. second``, ``threshold``, ``world`` and ``bounds`` are
+    :func:`capsule_bounds`' arguments (its ``candidates`` are ``index[0]``); ``Jt, dJt, v, supports`` the
+    kinematics; ``joint_a, joint_b`` the parent joints of every pair;
     ``hulls .. offsets`` the packed polytopes (:class:`rmp.maps.convex_hulls.PackedHulls`); the outputs are
     written for the candidates in their order: ``distances`` (P,) [m], ``witnesses[0]`` (P, 3, 3) (rows
     ``w_a, w_b, n``), ``index[1]`` (P,) (1: left to coal). Then, if no candidate was left to coal, the tasks
     (candidates within ``cutoff`` [m]): their pair indices ``index[2]``, witnesses ``witnesses[1]`` and the
-    terms of :func:`~rmp.maps.coal_distance.pair_terms` (kinematics ``Jt, dJt, v, supports``, parent joints
-    ``joint_a, joint_b`` of every pair): ``terms`` (3, P, 1) ``x, x_dot, Jdot_v`` and ``J`` (P, 1, nv).
+    terms of :func:`~rmp.maps.coal_distance.pair_terms`: ``terms`` (3, P, 1) ``x, x_dot, Jdot_v`` and ``J``
+    (P, 1, nv).
 
     Returns:
         ``(candidates, smallest bound [m], left to coal, tasks A, smallest candidate distance [m])`` (``A``
@@ -215,6 +223,8 @@ def culled_terms(
     """
     candidates, fallback, tasks = index[0], index[1], index[2]
     n, best = capsule_bounds(T, joints, ends, radii, first, second, threshold, world, bounds, candidates)
+    if n == 0:  # the common case: no pair near
+        return 0, best, 0, 0, np.inf
     work, pair, d0 = np.empty((4, 10)), np.empty((2, 4), dtype=np.int64), np.empty(3)
     missing, closest = 0, np.inf
     for i in range(n):
