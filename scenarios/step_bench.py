@@ -18,9 +18,9 @@ Cases:
   ``speedup`` is the single-step median over the per-state median; ``batch_threads`` the same for B = 16,
   64, 256 with one thread per available core (``threads=None``);
 - ``self_collision``: ``reach`` + self-collision avoidance (every SRDF-allowed link pair of the Panda; the
-  culled coal map, :class:`rmp.maps.CulledPairDistance`) at the states near home;
+  culled map, :class:`rmp.maps.CulledPairDistance`) at the states near home;
   ``self_collision_near`` the same at seeded states where at least one link pair is within the leaf's
-  radius (coal runs there); ``self_collision_coal`` and ``self_collision_coal_near`` the same with the
+  radius (the compiled GJK runs there, and coal on the overlapping pairs); ``self_collision_coal`` and ``self_collision_coal_near`` the same with the
   all-pairs map (:class:`rmp.maps.GeometryPairDistance`, coal on every pair every step). The leaf's own
   cost is the row minus ``reach``;
 - ``suite_METHOD``: the flow the trap and clutter suites run for a Wasserstein method of

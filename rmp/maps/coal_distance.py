@@ -33,9 +33,10 @@ class GeometryPairDistance:
     GJK/EPA run to ``tolerance`` [m] (coal's default 1e-6 is too coarse to differentiate). Only pairs closer
     than ``cutoff`` [m] become tasks; ``min_distance`` is the smallest over all pairs.
 
-    :class:`rmp.maps.CulledPairDistance` gives the same tasks and skips coal on the pairs that bounding
-    capsules put beyond the cutoff (the self-collision leaf's default); this map runs coal on every pair
-    every step (pass it as ``SelfCollisionAvoidance(task_map=...)`` to use it).
+    :class:`rmp.maps.CulledPairDistance` gives the same tasks, skips the pairs that bounding capsules put
+    beyond the cutoff and measures the others by a compiled GJK (the self-collision leaf's default); this
+    map, the reference, runs coal on every pair every step (pass it as
+    ``SelfCollisionAvoidance(task_map=...)`` to use it).
     """
 
     def __init__(
