@@ -20,9 +20,9 @@ Cases:
 - ``self_collision``: ``reach`` + self-collision avoidance (every SRDF-allowed link pair of the Panda; the
   culled map, :class:`rmp.maps.CulledPairDistance`) at the states near home;
   ``self_collision_near`` the same at seeded states where at least one link pair is within the leaf's
-  radius (the compiled GJK runs there, and coal on the overlapping pairs); ``self_collision_coal`` and ``self_collision_coal_near`` the same with the
-  all-pairs map (:class:`rmp.maps.GeometryPairDistance`, coal on every pair every step). The leaf's own
-  cost is the row minus ``reach``;
+  radius (the compiled GJK runs there, and coal on the overlapping pairs); ``self_collision_coal`` and
+  ``self_collision_coal_near`` the same with the all-pairs map (:class:`rmp.maps.GeometryPairDistance`,
+  coal on every pair every step). The leaf's own cost is the row minus ``reach``;
 - ``suite_METHOD``: the flow the trap and clutter suites run for a Wasserstein method of
   :data:`scenarios.traps.METHODS` (every leaf of the scenario and its proposal leaves) on a trap scenario,
   from states near the wall where a proposal leaf is active (``samples`` holds K, ``obstacles`` the trap's

@@ -1,7 +1,8 @@
 r"""Geometry pair distances behind a capsule broad phase, with a compiled narrow phase on polytopes.
 
 The same task as :class:`rmp.maps.GeometryPairDistance` (the exact distances between the convex hulls of
-link pairs, with the same Jacobian and curvature), at a fraction of the cost, in one compiled call per step:
+link pairs, with the same Jacobian and curvature), at a fraction of the cost, in two compiled calls per step
+(one when no pair is near):
 
 1. broad phase (:func:`capsule_bounds`): one capsule per geometry (:mod:`rmp.maps.capsule_bounds`) bounds
    the distance of every pair from below,
@@ -10,7 +11,7 @@ link pairs, with the same Jacobian and curvature), at a fraction of the cost, in
 
    and only the pairs whose bound is under the cutoff (plus :data:`BROAD_MARGIN_M`) are candidates. A pair
    that is skipped is farther than the cutoff, so it would not have been a task;
-2. narrow phase (:func:`culled_terms`): on candidate pairs of polytopes (convex hulls and boxes,
+2. narrow phase (:func:`narrow_terms`): on candidate pairs of polytopes (convex hulls and boxes,
    :mod:`rmp.maps.convex_hulls`) the distance, witness points and normal come from a compiled GJK
    (:mod:`rmp.kernels.gjk`, converged to a duality gap of :data:`GJK_TOLERANCE_M`); pairs of other shapes,
    and polytopes that touch or overlap (within :data:`CONTACT_M`: the penetration depth needs EPA), go to
@@ -113,11 +114,15 @@ class CulledPairDistance:
         self._J = np.zeros((P, 1, kinematics.nv))
         self.bounds = np.full(P, np.inf)
         h = self.hulls
-        self._arguments = (  # culled_terms' arguments after the kinematics, made once
-            self._joints, self._ends, self._radii, self._first, self._second, self._joint_a, self._joint_b,
-            self.cutoff + BROAD_MARGIN_M, self.cutoff,
+        threshold = self.cutoff + BROAD_MARGIN_M
+        self._broad = (  # the arguments of the two compiled calls after the kinematics, made once
+            self._joints, self._ends, self._radii, self._first, self._second, threshold, self._world,
+            self.bounds, self._index[0],
+        )  # fmt: skip
+        self._narrow = (
+            self._joints, self._first, self._second, self._joint_a, self._joint_b, threshold, self.cutoff,
             h.hulls, h.table, h.centres, h.vertices, h.neighbours, h.offsets,
-            self._world, self.bounds, self._index, self._distances, self._witnesses, self._terms, self._J,
+            self._world, self._index, self._distances, self._witnesses, self._terms, self._J,
         )  # fmt: skip
         self._q = np.zeros(kinematics.model.nq)
         self._nv = kinematics.nv
@@ -135,19 +140,16 @@ class CulledPairDistance:
         if not len(self._first):
             return self._empty
         self._q[:] = kinematics.q
-        count, self.min_bound, missing, A, closest = culled_terms(
-            kinematics.joint_placements(),
-            kinematics.Jt,
-            kinematics.dJt,
-            kinematics.v,
-            kinematics.supports,
-            *self._arguments,
-        )
+        T = kinematics.joint_placements()
+        count, self.min_bound = capsule_bounds(T, *self._broad)
         self.candidates = self._index[0, :count]
-        if count == 0:
+        if count == 0:  # the common case: one compiled call, no pair near
             self.pairs, self.witnesses = self.candidates, self._witnesses[1, :0]
             self._min, self._exact = self.min_bound, False
             return self._empty
+        missing, A, closest = narrow_terms(
+            T, kinematics.Jt, kinematics.dJt, kinematics.v, kinematics.supports, count, *self._narrow
+        )
         if missing:
             return self._with_coal(kinematics, count)
         # exact when the closest measured pair is nearer than every bound left unmeasured
@@ -199,32 +201,29 @@ class CulledPairDistance:
 
 
 @njit
-def culled_terms(
-    T, Jt, dJt, v, supports, joints, ends, radii, first, second, joint_a, joint_b, threshold, cutoff,
-    hulls, table, centres, vertices, neighbours, offsets,
-    world, bounds, index, distances, witnesses, terms, J,
+def narrow_terms(
+    T, Jt, dJt, v, supports, n, joints, first, second, joint_a, joint_b, threshold, cutoff,
+    hulls, table, centres, vertices, neighbours, offsets, world, index, distances, witnesses, terms, J,
 ):  # fmt: skip
-    """Broad phase, compiled narrow phase and task terms of one step (module docstring).
+    """Compiled narrow phase and task terms of the ``n`` candidates of :func:`capsule_bounds` (``index[0]``).
 
-    ``T`` (joint placements), ``joints .. second``, ``threshold``, ``world`` and ``bounds`` are
-    :func:`capsule_bounds`' arguments (its ``candidates`` are ``index[0]``); ``Jt, dJt, v, supports`` the
-    kinematics; ``joint_a, joint_b`` the parent joints of every pair;
-    ``hulls .. offsets`` the packed polytopes (:class:`rmp.maps.convex_hulls.PackedHulls`); the outputs are
-    written for the candidates in their order: ``distances`` (P,) [m], ``witnesses[0]`` (P, 3, 3) (rows
-    ``w_a, w_b, n``), ``index[1]`` (P,) (1: left to coal). Then, if no candidate was left to coal, the tasks
-    (candidates within ``cutoff`` [m]): their pair indices ``index[2]``, witnesses ``witnesses[1]`` and the
-    terms of :func:`~rmp.maps.coal_distance.pair_terms`: ``terms`` (3, P, 1) ``x, x_dot, Jdot_v`` and ``J``
+    ``T`` holds the joint placements, ``Jt, dJt, v, supports`` the rest of the kinematics; ``joints``,
+    ``first``, ``second`` and ``world`` are :func:`capsule_bounds`' (``world`` as it left it: the capsule
+    segments, whose closest points give GJK's first direction), ``joint_a, joint_b`` the parent joints of
+    every pair; ``hulls .. offsets`` the packed polytopes (:class:`rmp.maps.convex_hulls.PackedHulls`).
+    Written for the candidates in their order: ``distances`` (P,) [m] (a lower bound above ``threshold``
+    for a pair GJK stopped early), ``witnesses[0]`` (P, 3, 3) (rows ``w_a, w_b, n``) and ``index[1]`` (P,)
+    (1: left to coal). Then, if no candidate was left to coal, the tasks (candidates within ``cutoff``
+    [m]): their pair indices ``index[2]``, witnesses ``witnesses[1]`` and the terms of
+    :func:`~rmp.maps.coal_distance.pair_terms`: ``terms`` (3, P, 1) ``x, x_dot, Jdot_v`` and ``J``
     (P, 1, nv).
 
     Returns:
-        ``(candidates, smallest bound [m], left to coal, tasks A, smallest candidate distance [m])`` (``A``
-        and the distance only when none is left to coal).
+        ``(left to coal, tasks A, smallest exact candidate distance [m])`` (``A`` and the distance only
+        when none is left to coal).
 
     """
     candidates, fallback, tasks = index[0], index[1], index[2]
-    n, best = capsule_bounds(T, joints, ends, radii, first, second, threshold, world, bounds, candidates)
-    if n == 0:  # the common case: no pair near
-        return 0, best, 0, 0, np.inf
     work, pair, d0 = np.empty((4, 10)), np.empty((2, 4), dtype=np.int64), np.empty(3)
     missing, closest = 0, np.inf
     for i in range(n):
@@ -252,7 +251,7 @@ def culled_terms(
                 closest = min(closest, d)
         missing += fallback[i]
     if missing:
-        return n, best, missing, 0, np.nan
+        return missing, 0, np.nan
     A = 0
     for i in range(n):
         if distances[i] < cutoff:
@@ -264,7 +263,7 @@ def culled_terms(
         Jt, dJt, v, supports, joint_a[tasks[:A]], joint_b[tasks[:A]], witnesses[1, :A], terms[0, :A, 0],
         terms[0], terms[1], J, terms[2],
     )  # fmt: skip
-    return n, best, 0, A, closest
+    return 0, A, closest
 
 
 @njit
