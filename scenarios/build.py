@@ -5,7 +5,8 @@ asks for an orientation), ``cspace_target_rmp`` (posture: the start configuratio
 ``joint_velocity_cap_rmp``, ``damping_rmp``, ``collision_rmp`` (only with obstacles) and
 ``self_collision_rmp``; then ``detour_rmp`` (only with primitive obstacles, when the resolver is stochastic or
 the scenario has a ``[leaves.detour_rmp]`` table) and ``body_detour_rmp`` (only with primitive obstacles and a
-``[leaves.body_detour_rmp]`` table). ``[leaves.NAME]`` tables override their parameters.
+``[leaves.body_detour_rmp]`` table) and ``posture_rmp`` (likewise, with a ``[leaves.posture_rmp]`` table).
+``[leaves.NAME]`` tables override their parameters.
 
 The ``constrained`` resolver's bounds look ahead over the scenario's control period, and over the ticks a
 command may be held when the faults drop ticks (:func:`constrained_defaults`); with sensor noise they keep
@@ -104,12 +105,13 @@ class Setup:
     resolver_name: str = "deterministic"
     detour_leaf: object | None = None
     body_detour_leaf: object | None = None
+    posture_leaf: object | None = None
 
     def set_goal(self, index: int) -> None:
         """Point the target leaves at goal ``index``; a goal without orientation keeps the previous one."""
         goal = self.goals[index]
         self.target_leaf.set_target(goal.position)
-        for proposal in (self.detour_leaf, self.body_detour_leaf):
+        for proposal in (self.detour_leaf, self.body_detour_leaf, self.posture_leaf):
             if proposal is not None:
                 proposal.set_target(goal.position)
         if self.orientation_leaf is not None and goal.has_orientation:
@@ -260,6 +262,10 @@ def build_flow(scenario: Scenario, *, resolver: str | None = None, seed: int | N
             scenario, "body_detour_rmp", leaves.BodyDetour, goals[0].position, primitives, seed=seed + 1
         )
         flow.add(body_detour_leaf)
+    posture_leaf = None
+    if primitives and "posture_rmp" in scenario.leaves:
+        posture_leaf = _leaf(scenario, "posture_rmp", leaves.PostureProposal, goals[0].position, primitives, seed=seed + 2)
+        flow.add(posture_leaf)
     motions = {i: ObstacleMotion.of(spec) for i, spec in enumerate(scenario.obstacles) if spec.motion}
     return Setup(
         scenario=scenario,
@@ -270,6 +276,7 @@ def build_flow(scenario: Scenario, *, resolver: str | None = None, seed: int | N
         collision_leaf=collision_leaf,
         detour_leaf=detour_leaf,
         body_detour_leaf=body_detour_leaf,
+        posture_leaf=posture_leaf,
         goals=goals,
         obstacles=obstacles,
         motions=motions,

@@ -268,7 +268,7 @@ def run_scenario(
                     truth.move(i, obstacles[i])
                     if not scenario.cameras:  # one packed row rewritten, the same steps as a full update
                         collision_leaf.move_obstacle(i, obstacles[i])
-                for proposal in (setup.detour_leaf, setup.body_detour_leaf):
+                for proposal in (setup.detour_leaf, setup.body_detour_leaf, setup.posture_leaf):
                     if proposal is not None and not scenario.cameras:
                         proposal.update(obstacles)
             if cameras is not None:  # the flow sees the obstacles only through the cameras' clouds

@@ -55,10 +55,15 @@ METHODS: dict[str, tuple[str, dict, dict | None]] = {
         {"output": "sample"},
         {"detour_rmp": {"ways": 4}, "body_detour_rmp": {"ways": 2}},
     ),
+    "wasserstein-sample-4way-body-posture": (
+        "wasserstein",
+        {"output": "sample"},
+        {"detour_rmp": {"ways": 4}, "body_detour_rmp": {"ways": 2}, "posture_rmp": {}},
+    ),
 }
 
 #: the proposal leaves that :func:`with_method` sets per method
-PROPOSALS = ("detour_rmp", "body_detour_rmp")
+PROPOSALS = ("detour_rmp", "body_detour_rmp", "posture_rmp")
 
 
 #: the Panda's reach [m] from its shoulder (:func:`arm_reach`): the trap dimensions below are Panda-sized

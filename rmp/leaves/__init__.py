@@ -15,6 +15,7 @@ from rmp.leaves.detour import Detour
 from rmp.leaves.joint_limits import JointLimits
 from rmp.leaves.noisy import Noisy
 from rmp.leaves.orientation import OrientationTarget
+from rmp.leaves.posture import PostureProposal
 from rmp.leaves.self_collision import SelfCollisionAvoidance
 from rmp.leaves.target import Target
 from rmp.leaves.velocity_cap import JointVelocityCap
@@ -32,6 +33,7 @@ LEAVES = {
         SelfCollisionAvoidance,
         Detour,
         BodyDetour,
+        PostureProposal,
     )
 }
 
@@ -49,6 +51,7 @@ __all__ = [
     "LeafTerms",
     "Noisy",
     "OrientationTarget",
+    "PostureProposal",
     "SelfCollisionAvoidance",
     "Target",
 ]

@@ -1,0 +1,236 @@
+"""Posture proposal leaf (``posture_rmp``): when the arm's body is stuck on an obstacle, other arm postures.
+
+The tool's and the body's detours (:class:`~rmp.leaves.Detour`, :class:`~rmp.leaves.BodyDetour`) propose
+ways around in task space; an arm whose forearm rests on a wall's end may need a posture change instead (the
+elbow or the wrist on the other side) that no task-space way proposes. This leaf proposes such postures in
+joint space: collision-free IK solutions for the target (:mod:`rmp.leaves.postures`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from rmp.distributions import Samples
+from rmp.errors import InvalidGain, ShapeError
+from rmp.geometry.obstacle_set import ObstacleSet
+from rmp.geometry.primitives import Primitive
+from rmp.kinematics import Kinematics
+from rmp.leaves.base import Leaf, LeafTerms
+from rmp.leaves.postures import PostureModel, clearances, distinct, path_clearance, solve_ik
+from rmp.maps.joints import JointSpace
+
+
+class PostureProposal(Leaf):
+    r"""A multimodal proposal of joint accelerations toward collision-free postures that reach the target.
+
+    Task map: ``x = q`` (nv,), ``J = I``, ``Jdot q_dot = 0`` (:class:`rmp.maps.JointSpace`).
+
+    *Postures*: once per target and obstacle set (when first needed), position IK for the target
+    (:func:`rmp.leaves.postures.solve_ik`) from ``n_starts`` starts (the present configuration, then seeded
+    uniform draws within the joint limits); the solutions within ``ik_tolerance`` [m] of the target whose
+    control spheres clear every obstacle by ``posture_clearance`` [m] are clustered
+    (:func:`~rmp.leaves.postures.distinct`, ``separation`` [rad], at most ``max_postures``, nearest to the
+    present configuration first) into the postures ``q*_m`` (labels ``m = 0, 1, ...``).
+
+    *On* (the policy returns samples) while *stuck*: for ``stuck_steps`` consecutive steps a control sphere's
+    surface was within ``engage_distance`` [m] of an obstacle, the tool farther than ``reach_distance`` [m]
+    from the target and the joint speed ``|q_dot|`` below ``stuck_speed`` [rad/s]; once on, it stays on until
+    the tool comes within ``release_distance`` [m] of the target or ``q`` within ``release_posture`` [rad]
+    of a posture. Otherwise it returns ``None`` (off: the flow is what it is without the leaf).
+
+    A posture is *open* when the straight joint-space segment from ``q`` to it keeps every control sphere at
+    least ``path_clearance`` [m] (may be negative: a tolerated overlap of the straight segment, which the
+    collision leaf bends around) from the obstacles (:func:`~rmp.leaves.postures.path_clearance`,
+    re-checked every ``recheck_steps`` steps). With ``e_m = q*_m - q``:
+
+    - accelerations: ``K = n_samples`` samples split evenly between the open postures (``Samples.labels`` =
+      the posture), ``y_k = k_p e_m / max(1, |e_m| / r) - k_d q_dot + s eps_k`` (``k_p = position_gain``
+      [1/s^2], ``k_d = damping_gain`` [1/s], ``r = robust_position_term_thresh`` [rad],
+      ``s = sample_std`` [rad/s^2], ``eps_k ~ N(0, I)`` seeded by ``seed``);
+    - metric ``M = mu I`` (``mu = metric_scalar``): moderate, so the task-space leaves (target, collision)
+      still rule; a joint-space pull only where they leave the arm free.
+
+    Deterministic resolvers see the samples' mean (a blend of the postures); a stochastic resolver picks one.
+    """
+
+    name = "posture_rmp"
+    vectorized = False
+    defaults = {
+        "position_gain": 30.0,
+        "damping_gain": 10.0,
+        "robust_position_term_thresh": 1.0,
+        "metric_scalar": 10000.0,
+        "sample_std": 1.0,
+        "n_samples": 32,
+        "n_starts": 32,
+        "ik_tolerance": 0.005,
+        "posture_clearance": 0.015,
+        "ik_margin": 0.06,
+        "start_spread": 0.7,
+        "separation": 0.8,
+        "max_postures": 4,
+        "engage_distance": 0.04,
+        "reach_distance": 0.01,
+        "stuck_progress": 0.01,
+        "stuck_steps": 300,
+        "retry_steps": 300,
+        "progress": 0.02,
+        "release_distance": 0.01,
+        "release_posture": 0.1,
+        "path_clearance": -0.05,
+        "commit": 1,
+    }
+
+    def __init__(self, target, obstacles: Sequence[Primitive] = (), seed: int = 0, weight: float = 1.0, **params):
+        super().__init__(JointSpace(), weight, **params)
+        for key in ("n_samples", "n_starts", "max_postures", "stuck_steps"):
+            if int(self.params[key]) < 1 or (key == "n_samples" and int(self.n_samples) < 2):
+                raise InvalidGain(f"{self.name}: {key} must be >= {2 if key == 'n_samples' else 1}")
+        self.seed = int(seed)
+        self.rng = np.random.default_rng(seed)
+        self.set_target(target)
+        self.update(obstacles)
+        self.postures = np.zeros((0, 0))
+        self.open_postures: tuple[int, ...] = ()
+        self.active = False
+        self._count = 0
+        self._open: tuple[int, ...] = ()
+        self._tried: set[int] = set()
+        self._closest = np.inf
+        self.chosen: int | None = None
+
+    def bind(self, robot, kinematics) -> None:
+        """Take the tool frame, joint limits and control spheres of ``robot``; bind the joint-space map."""
+        super().bind(robot, kinematics)
+        self._model = PostureModel(robot)
+        self._home = np.asarray(robot.home, dtype=float)
+        spheres = robot.spheres
+        self._joints, self._offsets = kinematics.attach(spheres.frame_ids, spheres.centers)
+        self._tool = kinematics.attach(np.array([kinematics.frame_id(robot.ee_frame)]), np.zeros((1, 3)))
+        self.postures = np.zeros((0, kinematics.model.nq))
+
+    def set_target(self, position) -> None:
+        """Move the target (3,) [m]; the postures are solved again when next needed."""
+        position = np.asarray(position, dtype=float)
+        if position.shape != (3,):
+            raise ShapeError("PostureProposal.target", (3,), position.shape)
+        if getattr(self, "target", None) is None or not np.array_equal(position, self.target):
+            self.target = position
+            self._stale = True
+            self._closest, self._count, self.active, self.chosen = np.inf, 0, False, None
+
+    def update(self, obstacles: Sequence[Primitive]) -> None:
+        """Replace the obstacles; the postures are solved again when next needed if they moved (> 1 cm)."""
+        new = ObstacleSet(obstacles)
+        old = getattr(self, "obstacles", None)
+        same = (
+            old is not None
+            and len(old) == len(new)
+            and np.array_equal(old.kinds, new.kinds)
+            and np.allclose(old.params, new.params, atol=0.01, rtol=0.0)
+        )
+        if not same:
+            self.obstacles = new
+            self._stale = True
+
+    def solve(self, q: np.ndarray) -> np.ndarray:
+        """Solve the postures for the present target and obstacles from ``q`` (class docstring); (M, nq)."""
+        pm = self._model
+        rng = np.random.default_rng(self.seed)
+        count = int(self.n_starts)
+        near = q + self.start_spread * rng.standard_normal(((count - 2) // 2, len(q)))
+        far = rng.uniform(np.maximum(pm.low, -np.pi), np.minimum(pm.high, np.pi), (count - 2 - len(near), len(q)))
+        starts = np.clip(np.vstack([q, self._home, near, far]), pm.low, pm.high)[:count]
+        Q, errors = solve_ik(pm, self.target, starts, self.obstacles, self.ik_margin)
+        good = errors < self.ik_tolerance
+        Q = Q[good]
+        if len(Q):
+            Q = Q[clearances(pm, Q, self.obstacles) >= self.posture_clearance]
+        self.postures = Q[distinct(Q, q, self.separation, int(self.max_postures))] if len(Q) else Q
+        self._stale = False
+        return self.postures
+
+    def evaluate(self, kinematics: Kinematics) -> LeafTerms:
+        """The joint-space task and the policy, with the tool and sphere positions from ``kinematics``."""
+        task = self._task(kinematics)
+        points = kinematics.positions(self._joints, self._offsets)
+        tool, tool_velocity = kinematics.points(*self._tool)[:2]
+        out = self._policy(task.x[0], task.xd[0], points, tool[0], float(np.linalg.norm(tool_velocity[0])))
+        terms = self._inactive(task) if out is None else self._stochastic(task, out, 1, task.x.shape[1])
+        self._last, self._last_stamp = terms, kinematics.stamp
+        return terms
+
+    def policy(self, x: np.ndarray, xd: np.ndarray):
+        """Samples toward the open postures (nv,), or ``None`` when not stuck (class docstring)."""
+        pm = self._model
+        points = pm.sphere_centres(x)
+        J = pin.computeFrameJacobian(pm.model, pm.data, x, pm.frame, pin.LOCAL_WORLD_ALIGNED)[:3]
+        return self._policy(x, xd, points, pm.tool(x), float(np.linalg.norm(J @ xd)))
+
+    def _policy(self, q, qd, points, tool, tool_speed):
+        self.open_postures = ()
+        if len(self.obstacles) == 0:
+            self.active, self._count = False, 0
+            return None
+        far = float(np.linalg.norm(tool - self.target))
+        if self.active:
+            gap = np.inf if self.chosen is None else float(np.linalg.norm(self.postures[self.chosen] - q))
+            if far < self.release_distance or gap < self.release_posture:
+                self.active, self._count, self.chosen, self._closest = False, 0, None, far
+                return None
+            if gap < self._best - self.progress:
+                self._best, self._count = gap, 0
+            else:
+                self._count += 1
+            if self._count >= self.retry_steps and self.chosen is not None:  # no progress: the next posture
+                self._tried.add(self.chosen)
+                self._choose(q)
+        else:
+            if far < self._closest - self.stuck_progress:  # progress toward the target
+                self._closest, self._count = far, 0
+                return None
+            self._count += 1
+            if self._count < self.stuck_steps or far < self.reach_distance:
+                return None
+            near = float((self.obstacles.distances(points).min(axis=1) - self._model.radii).min())
+            if near >= self.engage_distance:
+                return None
+            self.active, self._tried = True, set()
+            if self._stale:
+                self.solve(q)
+            self._choose(q)
+        if self.chosen is None:  # nothing open from here: off, and stuck again later from elsewhere
+            self.active, self._count, self._closest = False, 0, far
+            return None
+        ways = np.array(self._open) if not self.commit else np.array([self.chosen])
+        self.open_postures = tuple(int(w) for w in ways)
+        K = int(self.n_samples)
+        labels = ways[np.arange(K) % len(ways)]
+        e = self.postures[labels] - q  # (K, nv)
+        gain = self.position_gain / np.maximum(1.0, np.linalg.norm(e, axis=1) / self.robust_position_term_thresh)
+        y = gain[:, None] * e - self.damping_gain * qd + self.sample_std * self.rng.standard_normal(e.shape)
+        return Samples(y, labels), self.metric_scalar * np.eye(len(q))
+
+    def _choose(self, q) -> None:
+        """The open postures not tried in this episode, and the nearest of them (``None`` if there is none)."""
+        self._count = 0
+        self._best = np.inf
+        self._check_open(q)
+        self._open = tuple(m for m in self._open if m not in self._tried)
+        if not self._open:
+            self.chosen = None
+            return
+        distances = [np.linalg.norm(self.postures[m] - q) for m in self._open]
+        self.chosen = self._open[int(np.argmin(distances))]
+        self._best = float(min(distances))
+
+    def _check_open(self, q) -> None:
+        """Which postures are open from ``q`` (class docstring)."""
+        self._open = tuple(
+            m
+            for m in range(len(self.postures))
+            if path_clearance(self._model, q, self.postures[m], self.obstacles) >= self.path_clearance
+        )

@@ -1,0 +1,175 @@
+"""Collision-free arm postures that put the tool at a target: seeded position IK, clearance checks, clustering.
+
+What :class:`~rmp.leaves.PostureProposal` proposes, from what a flow is given (the target, the obstacles of
+the collision leaf, the robot model and its control spheres):
+
+- :func:`solve_ik`: damped least squares on the tool position, ``dq = J^T (J J^T + lambda^2 I)^-1 (x* - x)``
+  (``J`` the tool's linear Jacobian), clipped to the joint limits, from several seeded starts;
+- :func:`clearances`: the smallest clearance ``min_so phi_o(c_s(q)) - r_s`` [m] of the control spheres of
+  configurations ``q`` to the obstacles;
+- :func:`distinct`: a greedy clustering, nearest to a reference configuration first, that keeps solutions
+  at least a joint distance apart (one representative per posture);
+- :func:`path_clearance`: the smallest clearance along the straight joint-space segment between two
+  configurations.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from rmp.geometry.obstacle_set import ObstacleSet
+
+
+class PostureModel:
+    """A robot's tool frame, joint limits and control spheres, with a Pinocchio data of its own.
+
+    Args:
+        robot: a :class:`robots.Robot` (its ``model``, ``ee_frame``, ``q_min``, ``q_max``, ``spheres``).
+        limit_margin: distance [rad] kept from every joint limit by the solutions.
+
+    """
+
+    def __init__(self, robot, limit_margin: float = 0.05):
+        self.model = robot.model
+        self.data = self.model.createData()
+        self.frame = self.model.getFrameId(robot.ee_frame)
+        low, high = np.asarray(robot.q_min, dtype=float), np.asarray(robot.q_max, dtype=float)
+        # continuous joints (infinite limits): one turn either way
+        self.low = np.maximum(low, -2.0 * np.pi) + limit_margin
+        self.high = np.minimum(high, 2.0 * np.pi) - limit_margin
+        spheres = robot.spheres
+        self.sphere_frames = np.asarray(spheres.frame_ids, dtype=int)
+        self.sphere_centers = np.asarray(spheres.centers, dtype=float)
+        self.radii = np.asarray(spheres.radii, dtype=float)
+        self.frames = np.unique(self.sphere_frames)
+        self._slot = np.searchsorted(self.frames, self.sphere_frames)
+
+    def tool(self, q: np.ndarray) -> np.ndarray:
+        """The tool position (3,) [m] at ``q``."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return self.data.oMf[self.frame].translation.copy()
+
+    def sphere_centres(self, q: np.ndarray) -> np.ndarray:
+        """World centres (S, 3) [m] of the control spheres at ``q``."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return _centres(self)
+
+
+def solve_ik(
+    pm: PostureModel,
+    target: np.ndarray,
+    starts: np.ndarray,
+    obstacles: ObstacleSet | None = None,
+    margin: float = 0.0,
+    iterations: int = 60,
+    clear_iterations: int = 40,
+    clear_gain: float = 4.0,
+    damping: float = 0.05,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Position IK of the tool for ``target`` (3,) [m] from each row of ``starts`` (N, nq), then away from obstacles.
+
+    First damped least squares on the tool, ``dq = J^T (J J^T + lambda^2 I)^-1 e`` (``e = x* - x``,
+    ``lambda = damping`` [m]), until ``|e| < 1e-4`` m; then, for the starts that got there, ``clear_iterations``
+    steps that keep the tool and move in its null space to raise the clearances below ``margin`` [m]:
+    ``dq = J^+ e + (I - J^+ J) g`` with ``g = k_c sum_s (margin - d_s)^+ J_s^T n_s`` (``d_s = phi_o(c_s) - r_s``
+    the clearance of sphere ``s`` to its nearest obstacle ``o``, ``n_s`` its outward normal, ``J_s`` the
+    centre's Jacobian, ``k_c = clear_gain``). Every step's norm is capped at 0.5 rad and the configuration clipped to the limits.
+
+    Returns:
+        ``(solutions (N, nq), errors (N,) [m])``: the last iterate of each start and its tool error.
+
+    """
+    model, data, frame = pm.model, pm.data, pm.frame
+    out, errors = np.array(starts, dtype=float), np.empty(len(starts))
+    lam2 = damping**2 * np.eye(3)
+    avoid = obstacles is not None and len(obstacles) > 0 and clear_iterations > 0
+    for n, q in enumerate(out):
+        for _ in range(iterations):
+            pin.framesForwardKinematics(model, data, q)
+            e = target - data.oMf[frame].translation
+            if e @ e < 1e-8:
+                break
+            J = pin.computeFrameJacobian(model, data, q, frame, pin.LOCAL_WORLD_ALIGNED)[:3]
+            q[:] = np.clip(q + _capped(J.T @ np.linalg.solve(J @ J.T + lam2, e)), pm.low, pm.high)
+        if avoid and np.linalg.norm(target - pm.tool(q)) < 0.01:
+            for _ in range(clear_iterations):
+                pin.computeJointJacobians(model, data, q)
+                pin.updateFramePlacements(model, data)
+                e = target - data.oMf[frame].translation
+                J = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[:3]
+                pinv = J.T @ np.linalg.inv(J @ J.T + lam2)
+                g = _clearance_gradient(pm, obstacles, margin)
+                if g is None:
+                    break
+                g *= clear_gain
+                dq = pinv @ e + g - pinv @ (J @ g)
+                q[:] = np.clip(q + _capped(dq), pm.low, pm.high)
+        errors[n] = np.linalg.norm(target - pm.tool(q))
+    return out, errors
+
+
+def _capped(dq: np.ndarray, largest: float = 0.5) -> np.ndarray:
+    norm = float(np.linalg.norm(dq))
+    return dq * (largest / norm) if norm > largest else dq
+
+
+def _clearance_gradient(pm: PostureModel, obstacles: ObstacleSet, margin: float) -> np.ndarray | None:
+    """``g = sum_s (margin - d_s)^+ J_s^T n_s`` (nv,) at the state in ``pm.data``, ``None`` if all clear."""
+    centres = _centres(pm)
+    D = obstacles.distances(centres) - pm.radii[:, None]
+    nearest = np.argmin(D, axis=1)
+    d = D[np.arange(len(D)), nearest]
+    low = np.flatnonzero(d < margin)
+    if not len(low):
+        return None
+    normals = obstacles.terms(centres[low], nearest[low], np.zeros((len(low), 3)))[0]
+    frames = pm.sphere_frames[low]
+    Jf = np.array([pin.getFrameJacobian(pm.model, pm.data, int(f), pin.LOCAL_WORLD_ALIGNED) for f in frames])
+    origins = np.array([pm.data.oMf[int(f)].translation for f in frames])
+    # v_p = v_o + w x (p - o): n . v_p = n . v_o + ((p - o) x n) . w
+    lever = np.cross(centres[low] - origins, normals)
+    rows = np.einsum("li,lin->ln", normals, Jf[:, :3]) + np.einsum("li,lin->ln", lever, Jf[:, 3:])
+    return (margin - d[low]) @ rows
+
+
+def _centres(pm: PostureModel) -> np.ndarray:
+    """Control-sphere centres (S, 3) [m] from the frame placements already in ``pm.data``."""
+    R = np.array([pm.data.oMf[int(f)].rotation for f in pm.frames])[pm._slot]
+    t = np.array([pm.data.oMf[int(f)].translation for f in pm.frames])[pm._slot]
+    return np.einsum("sij,sj->si", R, pm.sphere_centers) + t
+
+
+def clearances(pm: PostureModel, Q: np.ndarray, obstacles: ObstacleSet) -> np.ndarray:
+    """The smallest control-sphere clearance (N,) [m] of each configuration ``Q`` (N, nq) to ``obstacles``."""
+    if len(obstacles) == 0:
+        return np.full(len(Q), np.inf)
+    return np.array(
+        [float((obstacles.distances(pm.sphere_centres(q)).min(axis=1) - pm.radii).min()) for q in Q]
+    )
+
+
+def path_clearance(pm: PostureModel, q0: np.ndarray, q1: np.ndarray, obstacles: ObstacleSet, points: int = 8):
+    """The smallest clearance [m] at ``points`` configurations evenly spaced on ``(q0, q1]`` in joint space."""
+    s = np.arange(1, points + 1)[:, None] / points
+    return float(clearances(pm, q0 + s * (q1 - q0), obstacles).min())
+
+
+def distinct(Q: np.ndarray, reference: np.ndarray, separation: float, count: int) -> np.ndarray:
+    """Up to ``count`` rows of ``Q`` (N, nq), nearest to ``reference`` first, pairwise ``separation`` apart.
+
+    Greedy: in order of joint distance ``|q - reference|`` [rad], a row is kept when it is at least
+    ``separation`` [rad] from every row kept so far.
+
+    Returns:
+        The indices kept (M,), ``M <= count``.
+
+    """
+    order = np.argsort(np.linalg.norm(Q - reference, axis=1), kind="stable")
+    kept: list[int] = []
+    for i in order:
+        if len(kept) == count:
+            break
+        if all(np.linalg.norm(Q[i] - Q[j]) >= separation for j in kept):
+            kept.append(int(i))
+    return np.array(kept, dtype=int)
