@@ -264,7 +264,9 @@ def build_flow(scenario: Scenario, *, resolver: str | None = None, seed: int | N
         flow.add(body_detour_leaf)
     posture_leaf = None
     if primitives and "posture_rmp" in scenario.leaves:
-        posture_leaf = _leaf(scenario, "posture_rmp", leaves.PostureProposal, goals[0].position, primitives, seed=seed + 2)
+        posture_leaf = _leaf(
+            scenario, "posture_rmp", leaves.PostureProposal, goals[0].position, primitives, seed=seed + 2
+        )
         flow.add(posture_leaf)
     motions = {i: ObstacleMotion.of(spec) for i, spec in enumerate(scenario.obstacles) if spec.motion}
     return Setup(

@@ -11,7 +11,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-import pinocchio as pin
 
 from rmp.distributions import Samples
 from rmp.errors import InvalidGain, ShapeError
@@ -24,36 +23,41 @@ from rmp.maps.joints import JointSpace
 
 
 class PostureProposal(Leaf):
-    r"""A multimodal proposal of joint accelerations toward collision-free postures that reach the target.
+    r"""A proposal of joint accelerations toward collision-free postures that reach the target.
 
     Task map: ``x = q`` (nv,), ``J = I``, ``Jdot q_dot = 0`` (:class:`rmp.maps.JointSpace`).
 
-    *Postures*: once per target and obstacle set (when first needed), position IK for the target
-    (:func:`rmp.leaves.postures.solve_ik`) from ``n_starts`` starts (the present configuration, then seeded
-    uniform draws within the joint limits); the solutions within ``ik_tolerance`` [m] of the target whose
-    control spheres clear every obstacle by ``posture_clearance`` [m] are clustered
-    (:func:`~rmp.leaves.postures.distinct`, ``separation`` [rad], at most ``max_postures``, nearest to the
-    present configuration first) into the postures ``q*_m`` (labels ``m = 0, 1, ...``).
+    *Postures*: once per target and obstacle set (when first needed), position IK for the target with a
+    clearance push in the tool's null space (:func:`rmp.leaves.postures.solve_ik`, ``margin = ik_margin``
+    [m]) from ``n_starts`` starts (the present configuration, the robot's home, seeded draws about the
+    present configuration with deviation ``start_spread`` [rad], seeded uniform draws within the joint
+    limits); the solutions within ``ik_tolerance`` [m] of the target whose control spheres clear every
+    obstacle by ``posture_clearance`` [m] are clustered (:func:`~rmp.leaves.postures.distinct`,
+    ``separation`` [rad], at most ``max_postures``, nearest to the present configuration first) into the
+    postures ``q*_m`` (labels ``m = 0, 1, ...``).
 
-    *On* (the policy returns samples) while *stuck*: for ``stuck_steps`` consecutive steps a control sphere's
-    surface was within ``engage_distance`` [m] of an obstacle, the tool farther than ``reach_distance`` [m]
-    from the target and the joint speed ``|q_dot|`` below ``stuck_speed`` [rad/s]; once on, it stays on until
-    the tool comes within ``release_distance`` [m] of the target or ``q`` within ``release_posture`` [rad]
-    of a posture. Otherwise it returns ``None`` (off: the flow is what it is without the leaf).
+    *Stuck*: the tool has come no closer to the target than ``stuck_progress`` [m] over ``stuck_steps``
+    control steps, is farther than ``reach_distance`` [m] from it, and a control sphere's surface is within
+    ``engage_distance`` [m] of an obstacle. Then an *episode* starts: a posture is *open* when the straight
+    joint-space segment from ``q`` to it keeps every control sphere at least ``path_clearance`` [m] from the
+    obstacles (:func:`~rmp.leaves.postures.path_clearance`; negative: an overlap of the straight segment
+    that the collision leaf bends around is tolerated), and the nearest open posture not tried yet in the
+    episode is *chosen*. When ``|q - q*_chosen|`` has not shrunk by ``progress`` [rad] over ``retry_steps``
+    steps, the chosen posture counts as tried and the next one is chosen. The episode ends (the leaf is off
+    and watches for being stuck again) when the tool is within ``release_distance`` [m] of the target, ``q``
+    within ``release_posture`` [rad] of the chosen posture, or no posture is left to choose. Outside
+    episodes the policy returns ``None``: the flow is exactly the flow without the leaf.
 
-    A posture is *open* when the straight joint-space segment from ``q`` to it keeps every control sphere at
-    least ``path_clearance`` [m] (may be negative: a tolerated overlap of the straight segment, which the
-    collision leaf bends around) from the obstacles (:func:`~rmp.leaves.postures.path_clearance`,
-    re-checked every ``recheck_steps`` steps). With ``e_m = q*_m - q``:
+    In an episode, with ``e_m = q*_m - q``:
 
-    - accelerations: ``K = n_samples`` samples split evenly between the open postures (``Samples.labels`` =
-      the posture), ``y_k = k_p e_m / max(1, |e_m| / r) - k_d q_dot + s eps_k`` (``k_p = position_gain``
-      [1/s^2], ``k_d = damping_gain`` [1/s], ``r = robust_position_term_thresh`` [rad],
-      ``s = sample_std`` [rad/s^2], ``eps_k ~ N(0, I)`` seeded by ``seed``);
-    - metric ``M = mu I`` (``mu = metric_scalar``): moderate, so the task-space leaves (target, collision)
-      still rule; a joint-space pull only where they leave the arm free.
-
-    Deterministic resolvers see the samples' mean (a blend of the postures); a stochastic resolver picks one.
+    - accelerations: ``K = n_samples`` samples ``y_k = k_p e_m / max(1, |e_m| / r) - k_d q_dot + s eps_k``
+      (``k_p = position_gain`` [1/s^2], ``k_d = damping_gain`` [1/s], ``r = robust_position_term_thresh``
+      [rad], ``s = sample_std`` [rad/s^2], ``eps_k ~ N(0, I)`` seeded by ``seed``), all toward the chosen
+      posture (``commit = 1``) or split evenly between the open postures not tried (``commit = 0``);
+      ``Samples.labels`` = the posture;
+    - metric ``M = mu I`` (``mu = metric_scalar``), about the pulled-back metric of the target leaf far
+      from its goal, so that the posture change wins over the target's straight pull while the collision
+      leaf's barrier still rules near the obstacles.
     """
 
     name = "posture_rmp"
@@ -84,7 +88,9 @@ class PostureProposal(Leaf):
         "commit": 1,
     }
 
-    def __init__(self, target, obstacles: Sequence[Primitive] = (), seed: int = 0, weight: float = 1.0, **params):
+    def __init__(
+        self, target, obstacles: Sequence[Primitive] = (), seed: int = 0, weight: float = 1.0, **params
+    ):
         super().__init__(JointSpace(), weight, **params)
         for key in ("n_samples", "n_starts", "max_postures", "stuck_steps"):
             if int(self.params[key]) < 1 or (key == "n_samples" and int(self.n_samples) < 2):
@@ -142,7 +148,9 @@ class PostureProposal(Leaf):
         rng = np.random.default_rng(self.seed)
         count = int(self.n_starts)
         near = q + self.start_spread * rng.standard_normal(((count - 2) // 2, len(q)))
-        far = rng.uniform(np.maximum(pm.low, -np.pi), np.minimum(pm.high, np.pi), (count - 2 - len(near), len(q)))
+        far = rng.uniform(
+            np.maximum(pm.low, -np.pi), np.minimum(pm.high, np.pi), (count - 2 - len(near), len(q))
+        )
         starts = np.clip(np.vstack([q, self._home, near, far]), pm.low, pm.high)[:count]
         Q, errors = solve_ik(pm, self.target, starts, self.obstacles, self.ik_margin)
         good = errors < self.ik_tolerance
@@ -157,8 +165,8 @@ class PostureProposal(Leaf):
         """The joint-space task and the policy, with the tool and sphere positions from ``kinematics``."""
         task = self._task(kinematics)
         points = kinematics.positions(self._joints, self._offsets)
-        tool, tool_velocity = kinematics.points(*self._tool)[:2]
-        out = self._policy(task.x[0], task.xd[0], points, tool[0], float(np.linalg.norm(tool_velocity[0])))
+        tool = kinematics.positions(*self._tool)[0]
+        out = self._policy(task.x[0], task.xd[0], points, tool)
         terms = self._inactive(task) if out is None else self._stochastic(task, out, 1, task.x.shape[1])
         self._last, self._last_stamp = terms, kinematics.stamp
         return terms
@@ -167,10 +175,9 @@ class PostureProposal(Leaf):
         """Samples toward the open postures (nv,), or ``None`` when not stuck (class docstring)."""
         pm = self._model
         points = pm.sphere_centres(x)
-        J = pin.computeFrameJacobian(pm.model, pm.data, x, pm.frame, pin.LOCAL_WORLD_ALIGNED)[:3]
-        return self._policy(x, xd, points, pm.tool(x), float(np.linalg.norm(J @ xd)))
+        return self._policy(x, xd, points, pm.tool(x))
 
-    def _policy(self, q, qd, points, tool, tool_speed):
+    def _policy(self, q, qd, points, tool):
         self.open_postures = ()
         if len(self.obstacles) == 0:
             self.active, self._count = False, 0
@@ -210,12 +217,14 @@ class PostureProposal(Leaf):
         K = int(self.n_samples)
         labels = ways[np.arange(K) % len(ways)]
         e = self.postures[labels] - q  # (K, nv)
-        gain = self.position_gain / np.maximum(1.0, np.linalg.norm(e, axis=1) / self.robust_position_term_thresh)
+        gain = self.position_gain / np.maximum(
+            1.0, np.linalg.norm(e, axis=1) / self.robust_position_term_thresh
+        )
         y = gain[:, None] * e - self.damping_gain * qd + self.sample_std * self.rng.standard_normal(e.shape)
         return Samples(y, labels), self.metric_scalar * np.eye(len(q))
 
     def _choose(self, q) -> None:
-        """The open postures not tried in this episode, and the nearest of them (``None`` if there is none)."""
+        """The open postures not tried in this episode and the nearest of them (``None``: none is left)."""
         self._count = 0
         self._best = np.inf
         self._check_open(q)

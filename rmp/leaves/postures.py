@@ -1,4 +1,4 @@
-"""Collision-free arm postures that put the tool at a target: seeded position IK, clearance checks, clustering.
+"""Collision-free arm postures that put the tool at a target: seeded IK, clearance checks, clustering.
 
 What :class:`~rmp.leaves.PostureProposal` proposes, from what a flow is given (the target, the obstacles of
 the collision leaf, the robot model and its control spheres):
@@ -67,14 +67,16 @@ def solve_ik(
     clear_gain: float = 4.0,
     damping: float = 0.05,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Position IK of the tool for ``target`` (3,) [m] from each row of ``starts`` (N, nq), then away from obstacles.
+    """Position IK of the tool for ``target`` (3,) [m] from each row of ``starts`` (N, nq), off obstacles.
 
     First damped least squares on the tool, ``dq = J^T (J J^T + lambda^2 I)^-1 e`` (``e = x* - x``,
-    ``lambda = damping`` [m]), until ``|e| < 1e-4`` m; then, for the starts that got there, ``clear_iterations``
-    steps that keep the tool and move in its null space to raise the clearances below ``margin`` [m]:
-    ``dq = J^+ e + (I - J^+ J) g`` with ``g = k_c sum_s (margin - d_s)^+ J_s^T n_s`` (``d_s = phi_o(c_s) - r_s``
-    the clearance of sphere ``s`` to its nearest obstacle ``o``, ``n_s`` its outward normal, ``J_s`` the
-    centre's Jacobian, ``k_c = clear_gain``). Every step's norm is capped at 0.5 rad and the configuration clipped to the limits.
+    ``lambda = damping`` [m]), until ``|e| < 1e-4`` m; then, for the starts within 1 cm,
+    ``clear_iterations`` steps that hold the tool and move in its null space to raise the clearances below
+    ``margin`` [m]: ``dq = J^+ e + (I - J^+ J) g``, ``J^+ = J^T (J J^T + lambda^2 I)^-1``,
+    ``g = k_c sum_s (margin - d_s)^+ J_s^T n_s`` (``d_s = phi_o(c_s) - r_s`` the clearance of sphere ``s``
+    to its nearest obstacle ``o``, ``n_s`` its outward normal, ``J_s`` the centre's Jacobian,
+    ``k_c = clear_gain``). Every step's norm is capped at 0.5 rad and the configuration clipped to the
+    limits.
 
     Returns:
         ``(solutions (N, nq), errors (N,) [m])``: the last iterate of each start and its tool error.
@@ -149,8 +151,10 @@ def clearances(pm: PostureModel, Q: np.ndarray, obstacles: ObstacleSet) -> np.nd
     )
 
 
-def path_clearance(pm: PostureModel, q0: np.ndarray, q1: np.ndarray, obstacles: ObstacleSet, points: int = 8):
-    """The smallest clearance [m] at ``points`` configurations evenly spaced on ``(q0, q1]`` in joint space."""
+def path_clearance(
+    pm: PostureModel, q0: np.ndarray, q1: np.ndarray, obstacles: ObstacleSet, points: int = 8
+) -> float:
+    """The smallest clearance [m] at ``points`` configurations evenly spaced on ``(q0, q1]`` (joint space)."""
     s = np.arange(1, points + 1)[:, None] / points
     return float(clearances(pm, q0 + s * (q1 - q0), obstacles).min())
 

@@ -1,0 +1,124 @@
+"""The posture proposal leaf: collision-free IK postures, off until the arm is stuck, then a pull to one."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import rmp
+import robots
+from rmp.geometry.obstacle_set import ObstacleSet
+from rmp.leaves.postures import PostureModel, clearances, distinct, path_clearance
+
+WALL = rmp.Box([0.50, 0.0, 0.40], [0.015, 0.15, 0.20])
+TARGET = np.array([0.66, 0.0, 0.40])
+
+
+def trap(arm: str, i: int = 0):
+    """The obstacles and target of generated trap ``i`` (seed 4242) for ``arm``."""
+    from scenarios.obstacles import rpy_matrix
+    from scenarios.traps import trap_geometry
+
+    boxes, target, _, _ = trap_geometry(4242, i, arm)
+    return [rmp.Box(c, e, rotation=rpy_matrix((0.0, 0.0, yaw))) for c, e, yaw in boxes], target
+
+
+def flow_with(robot, obstacles, target, extra=()):
+    leaves = [
+        rmp.leaves.Target(robot.ee_frame, target),
+        rmp.leaves.JointLimits(),
+        rmp.leaves.Damping(),
+        rmp.leaves.CollisionAvoidance(obstacles),
+        *extra,
+    ]
+    return rmp.Flow(robot, resolver=rmp.Deterministic(), leaves=leaves)
+
+
+@pytest.mark.parametrize("arm", ["panda", "ur5"])
+def test_postures_reach_the_target_clear_of_every_obstacle(arm):
+    robot = robots.load(arm)
+    obstacles, target = trap(arm)
+    leaf = rmp.leaves.PostureProposal(target, obstacles, seed=3)
+    flow_with(robot, obstacles, target, [leaf])
+    postures = leaf.solve(robot.home)
+    assert 1 <= len(postures) <= leaf.max_postures
+    model, wall = PostureModel(robot), ObstacleSet(obstacles)
+    for q in postures:
+        assert np.linalg.norm(model.tool(q) - target) < leaf.ik_tolerance
+        assert (q >= robot.q_min).all() and (q <= robot.q_max).all()
+    assert (clearances(model, postures, wall) >= leaf.posture_clearance).all()
+    for i in range(len(postures)):  # distinct postures
+        for j in range(i):
+            assert np.linalg.norm(postures[i] - postures[j]) >= leaf.separation
+
+
+def test_path_clearance_sees_the_wall_on_a_straight_joint_path():
+    robot = robots.load("panda")
+    model, wall = PostureModel(robot), ObstacleSet([WALL])
+    q0 = robot.home.copy()
+    q1 = q0.copy()
+    q1[0] += 0.8  # turning the base sweeps the arm sideways, clear of a wall ahead ...
+    assert path_clearance(model, q0, q1, ObstacleSet([rmp.Box([1.5, 0.0, 0.4], [0.015, 0.15, 0.2])])) > 0.3
+    reach = q0.copy()
+    reach[1], reach[3] = 0.6, -1.2  # ... stretching it forward passes through the wall
+    assert path_clearance(model, q0, reach, wall) < 0.0
+    assert clearances(model, q0[None], wall)[0] > 0.0
+
+
+def test_distinct_keeps_the_nearest_of_each_cluster():
+    Q = np.array([[0.0, 0.0], [0.1, 0.0], [2.0, 0.0], [2.05, 0.1], [5.0, 0.0]])
+    assert distinct(Q, np.zeros(2), 1.0, 10).tolist() == [0, 2, 4]
+    assert distinct(Q, np.array([5.0, 0.0]), 1.0, 2).tolist() == [4, 3]
+
+
+@pytest.mark.parametrize("arm", ["panda", "ur5"])
+def test_leaf_is_off_until_the_arm_is_stuck_then_pulls_toward_open_postures(arm):
+    """Deterministic runs with and without the leaf agree until the arm stalls at the wall; then samples."""
+    robot = robots.load(arm)
+    obstacles, target = trap(arm)
+    leaf = rmp.leaves.PostureProposal(target, obstacles, seed=1, stuck_steps=150)
+    with_leaf, without = flow_with(robot, obstacles, target, [leaf]), flow_with(robot, obstacles, target)
+    q, v = robot.home.copy(), np.zeros(robot.nv)
+    steps = 0
+    while leaf.last is None or leaf.last.distribution is None:
+        if steps == 4000:
+            pytest.fail("the posture leaf never became active")
+        qdd = with_leaf.step(q, v)
+        if leaf.last.distribution is None:
+            np.testing.assert_array_equal(qdd, without.step(q, v))
+            v = v + qdd * 1e-3
+            q = q + v * 1e-3
+            steps += 1
+    assert steps >= leaf.stuck_steps  # not before the arm made no progress for stuck_steps steps
+    tool = PostureModel(robot).tool(q)
+    assert np.linalg.norm(tool - target) > leaf.reach_distance  # stalled short of the target
+    terms = leaf.last
+    samples = terms.distribution
+    assert samples.y.shape == (leaf.n_samples, robot.nv)
+    assert set(samples.labels.tolist()) == set(leaf.open_postures) and leaf.chosen in leaf.open_postures
+    np.testing.assert_allclose(terms.M[0], leaf.metric_scalar * np.eye(robot.nv))
+    for m in leaf.open_postures:  # each mode pulls toward its posture
+        toward = samples.y[samples.labels == m].mean(axis=0) + leaf.damping_gain * v
+        assert toward @ (leaf.postures[m] - q) > 0.0
+    # the active leaf changes the resolve
+    base = without.step(q, v)
+    assert np.linalg.norm(with_leaf.step(q, v) - base) > 1e-3 * max(np.linalg.norm(base), 1.0)
+
+
+def test_leaf_is_off_far_from_obstacles_and_without_them():
+    robot = robots.load("panda")
+    far_wall = rmp.Box([1.5, 1.5, 0.4], [0.015, 0.15, 0.2])
+    for obstacles in ([far_wall], []):
+        leaf = rmp.leaves.PostureProposal(TARGET, obstacles, stuck_steps=1)
+        rmp.Flow(robot, leaves=[leaf, rmp.leaves.Damping()])
+        for _ in range(5):  # no progress at all, but nothing near: off
+            assert leaf.policy(robot.home, np.zeros(robot.nv)) is None
+
+
+def test_posture_parameters_are_validated():
+    with pytest.raises(rmp.errors.InvalidGain, match="n_samples"):
+        rmp.leaves.PostureProposal(TARGET, [WALL], n_samples=1)
+    with pytest.raises(rmp.errors.InvalidGain, match="unknown parameter"):
+        rmp.leaves.PostureProposal(TARGET, [WALL], ways=2)
+    with pytest.raises(rmp.errors.ShapeError):
+        rmp.leaves.PostureProposal([0.6, 0.0], [WALL])
