@@ -77,7 +77,7 @@ class PostureProposal(Leaf):
         "separation": 0.8,
         "max_postures": 4,
         "engage_distance": 0.04,
-        "reach_distance": 0.01,
+        "reach_distance": 0.03,
         "stuck_progress": 0.01,
         "stuck_steps": 300,
         "retry_steps": 300,

@@ -73,6 +73,7 @@ def test_leaf_registry_uses_production_names():
         "self_collision_rmp",
         "detour_rmp",
         "body_detour_rmp",
+        "posture_rmp",
     }
 
 

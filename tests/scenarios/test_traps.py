@@ -153,3 +153,19 @@ def test_tool_and_body_proposals_solve_traps_the_deterministic_fails(arm, symmet
         escaped = run_scenario(with_method(scenario, "wasserstein-sample-4way-body")).metrics
         assert not stalled["success"] and stalled["collisions"] == 0, scenario.name
         assert escaped["success"] and escaped["collisions"] == 0, scenario.name
+
+
+#: (arm, trap index) of seed 4242 that the tool-and-body method fails and the posture proposal solves
+POSTURE_ESCAPES = [("ur5", 0), ("ur5", 9)]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("arm", "index"), POSTURE_ESCAPES, ids=[f"{a}-{i}" for a, i in POSTURE_ESCAPES])
+def test_posture_proposal_solves_traps_the_tool_and_body_proposals_fail(arm, index):
+    from scenarios.runner import run_scenario
+
+    scenario = generate("traps", index + 1, seed=4242, robot=arm)[index]
+    stalled = run_scenario(with_method(scenario, "wasserstein-sample-4way-body")).metrics
+    escaped = run_scenario(with_method(scenario, "wasserstein-sample-4way-body-posture")).metrics
+    assert not stalled["success"] and stalled["collisions"] == 0
+    assert escaped["success"] and escaped["collisions"] == 0
