@@ -156,7 +156,7 @@ def test_tool_and_body_proposals_solve_traps_the_deterministic_fails(arm, symmet
 
 
 #: (arm, trap index) of seed 4242 that the tool-and-body method fails and the posture proposal solves
-POSTURE_ESCAPES = [("ur5", 0), ("ur5", 9)]
+POSTURE_ESCAPES = [("ur5", 0), ("panda", 13)]
 
 
 @pytest.mark.slow
