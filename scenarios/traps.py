@@ -19,8 +19,9 @@ control spheres at the start is drawn again. Whether a collision-free way exists
 deterministic resolver; the same exploration (the :class:`~rmp.leaves.Detour` leaf's bimodal proposal) sampled
 once per step with no barycenter; a deterministic detour that always turns the same way; the Wasserstein
 resolver with each output rule; and variants of the proposals: the tool's four ways (over and under too),
-the body points' proposals (:class:`~rmp.leaves.BodyDetour`), and both together
-(``wasserstein-sample-4way-body``).
+the body points' proposals (:class:`~rmp.leaves.BodyDetour`), both together
+(``wasserstein-sample-4way-body``), and those with joint-space posture proposals
+(:class:`~rmp.leaves.PostureProposal`, ``wasserstein-sample-4way-body-posture``).
 """
 
 from __future__ import annotations

@@ -34,7 +34,8 @@ class PostureProposal(Leaf):
     limits); the solutions within ``ik_tolerance`` [m] of the target whose control spheres clear every
     obstacle by ``posture_clearance`` [m] are clustered (:func:`~rmp.leaves.postures.distinct`,
     ``separation`` [rad], at most ``max_postures``, nearest to the present configuration first) into the
-    postures ``q*_m`` (labels ``m = 0, 1, ...``).
+    postures ``q*_m`` (labels ``m = 0, 1, ...``). The solve runs inside the control step where it is first
+    needed and takes a few tenths of a second to a second (32 starts): once per target, not per step.
 
     *Stuck*: the tool has come no closer to the target than ``stuck_progress`` [m] over ``stuck_steps``
     control steps, is farther than ``reach_distance`` [m] from it, and a control sphere's surface is within
