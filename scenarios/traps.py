@@ -19,8 +19,9 @@ control spheres at the start is drawn again. Whether a collision-free way exists
 deterministic resolver; the same exploration (the :class:`~rmp.leaves.Detour` leaf's bimodal proposal) sampled
 once per step with no barycenter; a deterministic detour that always turns the same way; the Wasserstein
 resolver with each output rule; and variants of the proposals: the tool's four ways (over and under too),
-the body points' proposals (:class:`~rmp.leaves.BodyDetour`), and both together
-(``wasserstein-sample-4way-body``).
+the body points' proposals (:class:`~rmp.leaves.BodyDetour`), both together
+(``wasserstein-sample-4way-body``), and those with joint-space posture proposals
+(:class:`~rmp.leaves.PostureProposal`, ``wasserstein-sample-4way-body-posture``).
 """
 
 from __future__ import annotations
@@ -56,10 +57,15 @@ METHODS: dict[str, tuple[str, dict, dict | None]] = {
         {"output": "sample"},
         {"detour_rmp": {"ways": 4}, "body_detour_rmp": {"ways": 2}},
     ),
+    "wasserstein-sample-4way-body-posture": (
+        "wasserstein",
+        {"output": "sample"},
+        {"detour_rmp": {"ways": 4}, "body_detour_rmp": {"ways": 2}, "posture_rmp": {}},
+    ),
 }
 
 #: the proposal leaves that :func:`with_method` sets per method
-PROPOSALS = ("detour_rmp", "body_detour_rmp")
+PROPOSALS = ("detour_rmp", "body_detour_rmp", "posture_rmp")
 
 
 #: the Panda's reach [m] from its shoulder (:func:`arm_reach`): the trap dimensions below are Panda-sized
