@@ -128,25 +128,35 @@ def test_proposal_parameters_are_validated():
         rmp.leaves.BodyDetour([0.6, 0.0], [WALL])
 
 
+def engaged_body(arm: str):
+    """``(robot, body detour factory, q, v, target)`` of an arm at a state where its body detour is on."""
+    robot = robots.load(arm)
+    factory = FACTORIES["body_detour_rmp"](robot)
+    return (robot, factory, *engaged_state(robot, factory))
+
+
+def flow_at(robot, leaf, q, v, samples: int = 8):
+    """A Wasserstein flow of ``leaf`` and damping, its kinematics computed at ``(q, v)``."""
+    flow = rmp.Flow(
+        robot, resolver=rmp.Wasserstein(n_samples=samples, seed=0), leaves=[leaf, rmp.leaves.Damping()]
+    )
+    flow.kinematics.compute(q, v)
+    return flow
+
+
 @pytest.mark.parametrize("arm", ["panda", "ur5"])
 def test_body_detour_keeps_only_the_engaged_points_and_pulls_back_the_same(arm):
     """The leaf's task holds only the engaged points' rows, with the pullback of the full-dimension policy."""
-    robot = robots.load(arm)
-    factory = FACTORIES["body_detour_rmp"](robot)
-    q, v, target = engaged_state(robot, factory)
+    robot, factory, q, v, target = engaged_body(arm)
     leaf = factory(target)
-    flow = rmp.Flow(
-        robot, resolver=rmp.Wasserstein(n_samples=32, seed=0), leaves=[leaf, rmp.leaves.Damping()]
-    )
-    flow.kinematics.compute(q, v)
+    flow = flow_at(robot, leaf, q, v, samples=32)
     terms = leaf.evaluate(flow.kinematics)
     P = len(leaf.radii)
     E = int(leaf.engaged.sum())
     assert 0 < E < P and terms.task.x.shape == (1, 3 * E) and terms.distribution.y.shape == (32, 3 * E)
     full = leaf.map.compute(flow.kinematics)  # every body point, as the policy sees them
     twin = factory(target)
-    flow_twin = rmp.Flow(robot, leaves=[twin, rmp.leaves.Damping()])
-    flow_twin.kinematics.compute(q, v)
+    flow_at(robot, twin, q, v)
     y, M = twin.policy(full.x[0], full.xd[0])
     assert y.y.shape == (32, 3 * P)
     J = full.J[0]
@@ -158,22 +168,14 @@ def test_body_detour_keeps_only_the_engaged_points_and_pulls_back_the_same(arm):
 
 @pytest.mark.parametrize("arm", ["panda", "ur5"])
 def test_body_detour_is_off_once_a_body_point_is_within_the_release_distance_of_the_target(arm):
-    robot = robots.load(arm)
-    factory = FACTORIES["body_detour_rmp"](robot)
-    q, v, target = engaged_state(robot, factory)
+    robot, factory, q, v, target = engaged_body(arm)
     probe = factory(target)
-    flow = rmp.Flow(
-        robot, resolver=rmp.Wasserstein(n_samples=8, seed=0), leaves=[probe, rmp.leaves.Damping()]
-    )
-    flow.kinematics.compute(q, v)
-    points = probe.map.compute(flow.kinematics).x[0].reshape(-1, 3)
+    kinematics = flow_at(robot, probe, q, v).kinematics  # binding gives the leaf its map of body points
+    points = probe.map.compute(kinematics).x[0].reshape(-1, 3)
     nearest = float(np.linalg.norm(points - np.asarray(target), axis=1).min())
     for release, on in ((nearest - 0.01, True), (nearest + 0.01, False)):
         leaf = rmp.leaves.BodyDetour(target, [WALL], engage_distance=0.3, release_distance=release)
-        flow = rmp.Flow(
-            robot, resolver=rmp.Wasserstein(n_samples=8, seed=0), leaves=[leaf, rmp.leaves.Damping()]
-        )
-        flow.step(q, v)
+        flow_at(robot, leaf, q, v).step(q, v)
         assert (leaf.last.distribution is not None) == on, (release, nearest)
         assert leaf.engaged.any() == on
 
