@@ -34,10 +34,20 @@ def flow_with(robot, obstacles, target, extra=()):
     return rmp.Flow(robot, resolver=rmp.Deterministic(), leaves=leaves)
 
 
-@pytest.mark.parametrize("arm", ["panda", "ur5"])
+def load(arm: str):
+    """A registered arm by name, or ``"ur5-by-path"``: the UR5 loaded from its URDF file."""
+    if arm != "ur5-by-path":
+        return robots.load(arm)
+    from robots.paths import share_dir
+    from tests.robots.conftest import UR5_HOME, load_quietly, ur5_urdf
+
+    return load_quietly(ur5_urdf(), ee_frame="tool0", package_dirs=[share_dir()], home=UR5_HOME)
+
+
+@pytest.mark.parametrize("arm", ["panda", "ur5", "ur5-by-path"])
 def test_postures_reach_the_target_clear_of_every_obstacle(arm):
-    robot = robots.load(arm)
-    obstacles, target = trap(arm)
+    robot = load(arm)
+    obstacles, target = trap(arm.removesuffix("-by-path"))
     leaf = rmp.leaves.PostureProposal(target, obstacles, seed=3)
     flow_with(robot, obstacles, target, [leaf])
     postures = leaf.solve(robot.home)
@@ -71,11 +81,11 @@ def test_distinct_keeps_the_nearest_of_each_cluster():
     assert distinct(Q, np.array([5.0, 0.0]), 1.0, 2).tolist() == [4, 3]
 
 
-@pytest.mark.parametrize("arm", ["panda", "ur5"])
+@pytest.mark.parametrize("arm", ["panda", "ur5-by-path"])
 def test_leaf_is_off_until_the_arm_is_stuck_then_pulls_toward_open_postures(arm):
     """Deterministic runs with and without the leaf agree until the arm stalls at the wall; then samples."""
-    robot = robots.load(arm)
-    obstacles, target = trap(arm)
+    robot = load(arm)
+    obstacles, target = trap(arm.removesuffix("-by-path"))
     leaf = rmp.leaves.PostureProposal(target, obstacles, seed=1, stuck_steps=150)
     with_leaf, without = flow_with(robot, obstacles, target, [leaf]), flow_with(robot, obstacles, target)
     q, v = robot.home.copy(), np.zeros(robot.nv)
