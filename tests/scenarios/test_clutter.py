@@ -68,3 +68,23 @@ def test_clutter_compare_reports_each_kind_and_each_method_against_the_determini
         rows["deterministic"]["fixed_vs_deterministic"] == rows["deterministic"]["lost_vs_deterministic"] == 0
     )
     assert "success_rate_symmetric" not in rows["deterministic"]
+
+
+#: (arm, scene of seed 4242, method): clutter scenes the deterministic resolver fails and the method solves
+CLUTTER_ESCAPES = [
+    ("panda", 37, "wasserstein-sample-4way-body"),
+    ("ur5", 1, "wasserstein-sample-4way-body-posture"),
+]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("arm", "index", "method"), CLUTTER_ESCAPES, ids=[a for a, _, _ in CLUTTER_ESCAPES])
+def test_a_clutter_scene_the_deterministic_fails_and_wasserstein_solves(arm, index, method):
+    from scenarios.runner import run_scenario
+    from scenarios.traps import with_method
+
+    scenario = generate("clutter", index + 1, seed=4242, robot=arm)[index]
+    stalled = run_scenario(with_method(scenario, "deterministic")).metrics
+    solved = run_scenario(with_method(scenario, method)).metrics
+    assert not stalled["success"] and stalled["collisions"] == 0, scenario.name
+    assert solved["success"] and solved["collisions"] == 0, scenario.name
