@@ -23,8 +23,8 @@ import numpy as np
 import pinocchio as pin
 
 import robots
+from scenarios.models import RobotFile
 from scenarios.robot_source import load_robot
-from scenarios.schema import RobotFile
 
 
 @functools.cache

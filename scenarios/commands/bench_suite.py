@@ -297,6 +297,7 @@ def _methods(args: argparse.Namespace, known, problems: list[str]) -> list[str]:
 
 def _compare(args: argparse.Namespace, scenarios, all_rows: list[dict]) -> int:
     """Every method of :data:`scenarios.traps.METHODS` on the same scenarios: a table (or JSON) of numbers."""
+    from scenarios.commands.compare_rows import SCENE_KINDS, add_planner, versus_deterministic
     from scenarios.output import jsonable
     from scenarios.suite import aggregate
     from scenarios.traps import METHODS
@@ -317,7 +318,7 @@ def _compare(args: argparse.Namespace, scenarios, all_rows: list[dict]) -> int:
         for row in table:
             row.update(versus_deterministic(outcomes["deterministic"], outcomes[row["method"]]))
     report = {"suite": args.name, "seed": args.seed, "robot": args.robot, "methods": table}
-    _planner(report, scenarios, outcomes)
+    add_planner(report, scenarios, outcomes)
     if args.json:
         print(json.dumps(jsonable(report)))
         return EXIT_OK
@@ -353,72 +354,3 @@ def _compare(args: argparse.Namespace, scenarios, all_rows: list[dict]) -> int:
             f"{fmt(row.get('lost_vs_deterministic'), 1, 0):>6}"
         )
     return EXIT_OK
-
-
-def _planner(report: dict, scenarios, outcomes: dict[str, list[bool]]) -> None:
-    """Add the ``rrt-connect`` row, feasibility and ``planner_only`` to a compare report.
-
-    ``report["planner"]`` is the row (also appended to ``methods``); ``planner_only`` lists the scenarios the
-    planner solves and every reactive method fails. The planner also decides which scenarios are feasible (a
-    collision-free path exists): ``report["scenarios"]`` lists each scenario's name, kind, ``feasible`` and
-    each method's ``success`` on it,
-    and every method row gets ``feasible_rate`` and its success over the feasible scenarios
-    (``success_rate_feasible``, and per kind). Without OMPL the row is skipped with a message on stderr.
-    """
-    from scenarios import planner
-
-    if not planner.available():
-        print(f"rrt-connect row skipped: {planner.INSTALL_HINT}", file=sys.stderr)
-        return
-    row, results = planner.planner_rows(scenarios)
-    report["planner"] = row
-    report["methods"].append(row)
-    report["planner_only"] = [
-        r["name"]
-        for i, r in enumerate(results)
-        if r["success"] and not any(done[i] for done in outcomes.values())
-    ]
-    feasible = [bool(r["success"]) for r in results]
-    report["scenarios"] = [
-        {
-            "name": s.name,
-            "kind": _kind(s),
-            "feasible": ok,
-            "success": {method: done[i] for method, done in outcomes.items()},
-        }
-        for i, (s, ok) in enumerate(zip(scenarios, feasible, strict=True))
-    ]
-    for method_row in report["methods"]:
-        method_row["feasible_rate"] = row["success_rate"]
-        done = outcomes.get(method_row["method"], feasible)
-        kinds = [_kind(s) for s in scenarios]
-        for kind in (None, *SCENE_KINDS):
-            picked = [d for d, ok, k in zip(done, feasible, kinds, strict=True) if ok and kind in (None, k)]
-            if kind is None or kind in kinds:
-                label = "" if kind is None else f"_{kind}"
-                method_row[f"success_rate{label}_feasible"] = sum(picked) / len(picked) if picked else None
-
-
-#: the kinds of scenario that the compare table splits success by: the traps' and the clutter's
-SCENE_KINDS = ("symmetric", "asymmetric", "tabletop", "shelf", "bin")
-
-
-def _kind(scenario) -> str | None:
-    """A scenario's kind from its tags (one of :data:`SCENE_KINDS`), ``None`` for other suites."""
-    return next((t for t in scenario.tags if t in SCENE_KINDS), None)
-
-
-def versus_deterministic(deterministic: list[bool], method: list[bool]) -> dict[str, int]:
-    """How a method's per-scenario successes compare with the deterministic resolver's on the same scenarios.
-
-    Returns:
-        ``fixed_vs_deterministic`` (the deterministic fails, the method succeeds),
-        ``lost_vs_deterministic`` (the other way round) and ``deterministic_failures``.
-
-    """
-    pairs = list(zip(deterministic, method, strict=True))
-    return {
-        "fixed_vs_deterministic": sum(1 for d, m in pairs if m and not d),
-        "lost_vs_deterministic": sum(1 for d, m in pairs if d and not m),
-        "deterministic_failures": sum(1 for d, _ in pairs if not d),
-    }

@@ -36,7 +36,7 @@ def test_clutter_of_an_arm_loaded_by_path_is_that_of_the_same_arm_by_name():
 
 
 def test_versus_deterministic_counts_fixed_and_lost_scenarios():
-    from scenarios.commands.bench_suite import versus_deterministic
+    from scenarios.commands.compare_rows import versus_deterministic
 
     counts = versus_deterministic([True, False, False, True, False], [True, True, False, False, True])
     assert counts == {"fixed_vs_deterministic": 2, "lost_vs_deterministic": 1, "deterministic_failures": 3}
