@@ -22,6 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from rmp.geometry.obstacle_set import ObstacleSet
+from rmp.leaves.postures import PostureModel, clearances
 from scenarios.build import build_flow
 from scenarios.schema import Scenario
 
@@ -43,19 +44,15 @@ def available() -> bool:
 
 class _Collision:
     def __init__(self, robot, obstacles):
-        self.robot, self.model = robot, robot.model
-        self.data = robot.model.createData()
+        self.robot = robot
         self.obstacles = ObstacleSet(obstacles)
+        self.spheres = PostureModel(robot)  # the control spheres' centres and clearances
         self.frames = np.asarray(robot.spheres.frame_ids, dtype=int)
         self.centers = np.asarray(robot.spheres.centers, dtype=float)
         self.radii = np.asarray(robot.spheres.radii, dtype=float)
 
     def clearance(self, q: np.ndarray) -> float:
-        pin.framesForwardKinematics(self.model, self.data, q)
-        world = np.array(
-            [self.data.oMf[int(f)].act(c) for f, c in zip(self.frames, self.centers, strict=True)]
-        )
-        return float((self.obstacles.distances(world).min(axis=1) - self.radii).min())
+        return float(clearances(self.spheres, q[None], self.obstacles)[0])
 
     def valid(self, q: np.ndarray) -> bool:
         inside = np.all(q >= self.robot.q_min) and np.all(q <= self.robot.q_max)

@@ -35,7 +35,8 @@ MARGIN_M = 1e-9
 _FITTED: dict[int, tuple] = {}
 
 
-def _corners(low: np.ndarray, high: np.ndarray) -> np.ndarray:
+def box_corners(low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """The eight corners (8, 3) of the axis-aligned box ``[low, high]``."""
     pick = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
     return np.where(pick == 0, low, high)
 
@@ -44,7 +45,7 @@ def _points(geometry) -> np.ndarray | None:
     """Points whose convex hull holds ``geometry`` (``None`` for the shapes fitted in closed form)."""
     if isinstance(geometry, coal.Box):
         half = np.asarray(geometry.halfSide, dtype=float)
-        return _corners(-half, half)
+        return box_corners(-half, half)
     if isinstance(geometry, coal.ConvexBase) or hasattr(geometry, "points"):
         return np.asarray(geometry.points(), dtype=float).reshape(-1, 3)
     if hasattr(geometry, "vertices") and callable(geometry.vertices):
@@ -115,7 +116,7 @@ def _fit(geometry) -> tuple[np.ndarray, np.ndarray, float]:
     if points is None or len(points) == 0:
         geometry.computeLocalAABB()
         box = geometry.aabb_local
-        points = _corners(np.asarray(box.min_, dtype=float), np.asarray(box.max_, dtype=float))
+        points = box_corners(np.asarray(box.min_, dtype=float), np.asarray(box.max_, dtype=float))
     center = points.mean(axis=0)
     _, directions = np.linalg.eigh(np.cov((points - center).T))  # principal directions, as columns
     best, best_volume = None, np.inf

@@ -22,6 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from rmp.kernels.gjk import cube_directions
+from rmp.maps.capsule_bounds import box_corners
 
 SCAN_VERTICES = 16
 """Polytopes with at most this many vertices are scanned whole by the support function."""
@@ -62,8 +63,7 @@ def polytope(geometry) -> tuple[np.ndarray, list[list[int]] | None] | None:
         return None
     if isinstance(geometry, coal.Box):
         half = np.asarray(geometry.halfSide, dtype=float)
-        pick = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
-        return np.where(pick == 0, -half, half), None
+        return box_corners(-half, half), None
     if isinstance(geometry, coal.ConvexBase):
         points = np.asarray(geometry.points(), dtype=float).reshape(-1, 3)
         if len(points) == 0:
