@@ -79,7 +79,7 @@ def step_batch(flow, Q, V, threads: int | None = 1) -> np.ndarray:
             f"{leaf.name!r} ({type(leaf).__name__} on {type(leaf.map).__name__})" for leaf in plan.general
         )
         raise BatchError(f"leaves that cannot batch: {names}; leaves that batch: {fusible_kinds()}")
-    chain = kinematics._chain
+    chain = kinematics.chain
     if chain is None:
         raise BatchError(
             f"robot {flow.robot.name!r} cannot batch: only chains of 1-DoF revolute or prismatic joints do"

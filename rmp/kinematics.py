@@ -102,6 +102,14 @@ class Kinematics:
         self.stamp = next(_STAMPS)
 
     @property
+    def chain(self):
+        """The compiled chain pass's ``(chain, axes, local)`` (:func:`rmp.kernels.points.joint_placements`).
+
+        ``None`` when the model is not a chain of 1-DoF joints about fixed axes (Pinocchio's pass runs then).
+        """
+        return self._chain
+
+    @property
     def data(self) -> pin.Data:
         """Pinocchio's data at the last :meth:`compute` (``oMi``, ``J``, ``dJ``), for calls into Pinocchio.
 

@@ -26,7 +26,10 @@ Cases:
 - ``suite_METHOD``: the flow the trap and clutter suites run for a Wasserstein method of
   :data:`scenarios.traps.METHODS` (every leaf of the scenario and its proposal leaves) on a trap scenario,
   from states near the wall where a proposal leaf is active (``samples`` holds K, ``obstacles`` the trap's
-  obstacle count).
+  obstacle count);
+- ``posture_solve``: one solve of the posture proposal's collision-free IK postures on that trap
+  (``samples`` holds the number of IK starts), the time a control step takes once per target when the
+  arm is first stuck.
 
 States are drawn once (seeded) around the home pose, and each timed call steps through them, so caches see
 realistic variation. Times are per call, from ``time.perf_counter_ns``, after a warm-up.
@@ -186,7 +189,20 @@ def run(calls: int = 2000, resolvers: Iterable[str] = tuple(RESOLVER_FACTORIES),
             lambda i, f=flow, a=sq, b=sv, c=m: f.step(a[i % c], b[i % c]), max(calls // 10, 50), warmup=20
         )
         yield BenchRow(f"suite_{method}", "wasserstein", count, *stats, samples=flow.resolver.n_samples)
+    yield posture_solve_row(max(calls // 100, 10))
     yield from self_collision_rows(robot, qs, vs, calls)
+
+
+def posture_solve_row(calls: int) -> BenchRow:
+    """``posture_solve``: one solve of the posture proposal's postures (its 32 IK starts) on trap 0."""
+    from scenarios.build import build_flow
+    from scenarios.suite import generate
+    from scenarios.traps import with_method
+
+    setup = build_flow(with_method(generate("traps", 1, 0)[0], SUITE_METHODS[-1]))
+    leaf, home = setup.posture_leaf, setup.robot.home
+    stats = time_calls(lambda i: leaf.solve(home), calls, warmup=2)
+    return BenchRow("posture_solve", "-", len(setup.scenario.obstacles), *stats, samples=int(leaf.n_starts))
 
 
 def batch_rows(robot, resolvers: Iterable[str], calls: int):
@@ -208,14 +224,19 @@ def batch_rows(robot, resolvers: Iterable[str], calls: int):
                 yield BenchRow(case, name, 5, per_state, p90 / size, batch=size, speedup=single / per_state)
 
 
-SUITE_METHODS = ("wasserstein-sample", "wasserstein-sample-body", "wasserstein-sample-4way-body")
+SUITE_METHODS = (
+    "wasserstein-sample",
+    "wasserstein-sample-body",
+    "wasserstein-sample-4way-body",
+    "wasserstein-sample-4way-body-posture",
+)
 
 
 def suite_flow(method: str):
     """The flow of trap scenario 0 (seed 0, Panda) for ``method``, states where it is active, its obstacles.
 
-    The states are those where a proposal leaf (the tool's or the body's detour) proposes (the tool driven
-    toward the wall by the flow itself, from home); the home state when none ever does.
+    The states are those where a proposal leaf (the tool's or the body's detour, the postures) proposes (the
+    tool driven toward the wall by the flow itself, from home); the home state when none ever does.
     """
     from scenarios.build import build_flow
     from scenarios.suite import generate
@@ -226,7 +247,11 @@ def suite_flow(method: str):
     q, v, qs, vs = robot.home.copy(), np.zeros(robot.nv), [], []
     for _ in range(4000):
         qdd = flow.step(q, v)
-        proposals = [leaf for leaf in (setup.detour_leaf, setup.body_detour_leaf) if leaf is not None]
+        proposals = [
+            leaf
+            for leaf in (setup.detour_leaf, setup.body_detour_leaf, setup.posture_leaf)
+            if leaf is not None
+        ]
         if any(leaf.last is not None and leaf.last.distribution is not None for leaf in proposals):
             qs.append(q.copy())
             vs.append(v.copy())

@@ -35,7 +35,8 @@ class PostureProposal(Leaf):
     obstacle by ``posture_clearance`` [m] are clustered (:func:`~rmp.leaves.postures.distinct`,
     ``separation`` [rad], at most ``max_postures``, nearest to the present configuration first) into the
     postures ``q*_m`` (labels ``m = 0, 1, ...``). The solve runs inside the control step where it is first
-    needed and takes a few tenths of a second to a second (32 starts): once per target, not per step.
+    needed: 1.5-3 ms for 32 starts on the registered arms (compiled; the compiled code is loaded when the leaf
+    is bound), once per target, not per step.
 
     *Stuck*: the tool has come no closer to the target than ``stuck_progress`` [m] over ``stuck_steps``
     control steps, is farther than ``reach_distance`` [m] from it, and a control sphere's surface is within
@@ -113,6 +114,7 @@ class PostureProposal(Leaf):
         """Take the tool frame, joint limits and control spheres of ``robot``; bind the joint-space map."""
         super().bind(robot, kinematics)
         self._model = PostureModel(robot)
+        self._model.load_kernels()
         self._home = np.asarray(robot.home, dtype=float)
         spheres = robot.spheres
         self._joints, self._offsets = kinematics.attach(spheres.frame_ids, spheres.centers)
@@ -165,9 +167,10 @@ class PostureProposal(Leaf):
     def evaluate(self, kinematics: Kinematics) -> LeafTerms:
         """The joint-space task and the policy, with the tool and sphere positions from ``kinematics``."""
         task = self._task(kinematics)
-        points = kinematics.positions(self._joints, self._offsets)
         tool = kinematics.positions(*self._tool)[0]
-        out = self._policy(task.x[0], task.xd[0], points, tool)
+        out = self._policy(
+            task.x[0], task.xd[0], lambda: kinematics.positions(self._joints, self._offsets), tool
+        )
         terms = self._inactive(task) if out is None else self._stochastic(task, out, 1, task.x.shape[1])
         self._last, self._last_stamp = terms, kinematics.stamp
         return terms
@@ -175,10 +178,10 @@ class PostureProposal(Leaf):
     def policy(self, x: np.ndarray, xd: np.ndarray):
         """Samples toward the open postures (nv,), or ``None`` when not stuck (class docstring)."""
         pm = self._model
-        points = pm.sphere_centres(x)
-        return self._policy(x, xd, points, pm.tool(x))
+        return self._policy(x, xd, lambda: pm.sphere_centres(x), pm.tool(x))
 
     def _policy(self, q, qd, points, tool):
+        """The policy at ``(q, qd)``; ``points()`` gives the control spheres' centres, ``tool`` the tool."""
         self.open_postures = ()
         if len(self.obstacles) == 0:
             self.active, self._count = False, 0
@@ -203,7 +206,7 @@ class PostureProposal(Leaf):
             self._count += 1
             if self._count < self.stuck_steps or far < self.reach_distance:
                 return None
-            near = float((self.obstacles.distances(points).min(axis=1) - self._model.radii).min())
+            near = float((self.obstacles.distances(points()).min(axis=1) - self._model.radii).min())
             if near >= self.engage_distance:
                 return None
             self.active, self._tried = True, set()

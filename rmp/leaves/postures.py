@@ -11,6 +11,10 @@ the collision leaf, the robot model and its control spheres):
   at least a joint distance apart (one representative per posture);
 - :func:`path_clearance`: the smallest clearance along the straight joint-space segment between two
   configurations.
+
+On chains of 1-DoF joints (every registered arm) :func:`solve_ik` and :func:`clearances` run compiled
+(:mod:`rmp.leaves.posture_kernels`): the same iterations as the Pinocchio loops kept here for other models,
+to round-off.
 """
 
 from __future__ import annotations
@@ -18,7 +22,10 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from rmp.geometry import distance
 from rmp.geometry.obstacle_set import ObstacleSet
+from rmp.kinematics import Kinematics
+from rmp.leaves import posture_kernels
 
 
 class PostureModel:
@@ -44,6 +51,28 @@ class PostureModel:
         self.radii = np.asarray(spheres.radii, dtype=float)
         self.frames = np.unique(self.sphere_frames)
         self._slot = np.searchsorted(self.frames, self.sphere_frames)
+        kinematics = Kinematics(self.model)
+        #: the compiled chain pass's arguments (``None``: the Pinocchio loops run)
+        self.chain = kinematics.chain
+        self.supports = kinematics.supports
+        (self.tool_joint,), (self.tool_offset,) = kinematics.attach(np.array([self.frame]), np.zeros((1, 3)))
+        self.sphere_joints, self.sphere_offsets = kinematics.attach(self.sphere_frames, self.sphere_centers)
+
+    def load_kernels(self) -> None:
+        """Load (or, on first use after an install or edit, compile) the compiled IK and clearances.
+
+        A call with no configurations, so that the first solve inside a control loop does not pay for it.
+        """
+        if self.chain is not None:
+            none, kinds, params = np.zeros((0, self.model.nq)), *_NO_OBSTACLES
+            posture_kernels.solve_positions(
+                none, np.zeros(3), *self.chain, self.supports, self.tool_joint, self.tool_offset,
+                self.sphere_joints, self.sphere_offsets, self.radii, kinds, params, self.low, self.high,
+                0.0, 1, 1, 1.0, 1.0,
+            )  # fmt: skip
+            posture_kernels.configuration_clearances(
+                none, *self.chain, self.sphere_joints, self.sphere_offsets, self.radii, kinds, params
+            )
 
     def tool(self, q: np.ndarray) -> np.ndarray:
         """The tool position (3,) [m] at ``q``."""
@@ -82,10 +111,17 @@ def solve_ik(
         ``(solutions (N, nq), errors (N,) [m])``: the last iterate of each start and its tool error.
 
     """
+    avoid = obstacles is not None and len(obstacles) > 0 and clear_iterations > 0
+    if pm.chain is not None:
+        kinds, params = (obstacles.kinds, obstacles.params) if avoid else _NO_OBSTACLES
+        return posture_kernels.solve_positions(
+            np.array(starts, dtype=float), np.asarray(target, dtype=float), *pm.chain, pm.supports,
+            pm.tool_joint, pm.tool_offset, pm.sphere_joints, pm.sphere_offsets, pm.radii, kinds, params,
+            pm.low, pm.high, margin, iterations, clear_iterations, clear_gain, damping,
+        )  # fmt: skip
     model, data, frame = pm.model, pm.data, pm.frame
     out, errors = np.array(starts, dtype=float), np.empty(len(starts))
     lam2 = damping**2 * np.eye(3)
-    avoid = obstacles is not None and len(obstacles) > 0 and clear_iterations > 0
     for n, q in enumerate(out):
         for _ in range(iterations):
             pin.framesForwardKinematics(model, data, q)
@@ -109,6 +145,9 @@ def solve_ik(
                 q[:] = np.clip(q + _capped(dq), pm.low, pm.high)
         errors[n] = np.linalg.norm(target - pm.tool(q))
     return out, errors
+
+
+_NO_OBSTACLES = distance.pack([])
 
 
 def _capped(dq: np.ndarray, largest: float = 0.5) -> np.ndarray:
@@ -146,6 +185,11 @@ def clearances(pm: PostureModel, Q: np.ndarray, obstacles: ObstacleSet) -> np.nd
     """The smallest control-sphere clearance (N,) [m] of each configuration ``Q`` (N, nq) to ``obstacles``."""
     if len(obstacles) == 0:
         return np.full(len(Q), np.inf)
+    if pm.chain is not None:
+        return posture_kernels.configuration_clearances(
+            np.ascontiguousarray(Q, dtype=float), *pm.chain, pm.sphere_joints, pm.sphere_offsets, pm.radii,
+            obstacles.kinds, obstacles.params,
+        )  # fmt: skip
     return np.array(
         [float((obstacles.distances(pm.sphere_centres(q)).min(axis=1) - pm.radii).min()) for q in Q]
     )

@@ -25,7 +25,9 @@ def register(subparsers) -> None:
             "B in the batch column, the speedup over single steps; 'batch_threads' with one thread per "
             "core); 'reach' plus self-collision avoidance "
             "near home and near self-contact, culled and on every pair ('self_collision', "
-            "'self_collision_near', 'self_collision_coal', 'self_collision_coal_near')."
+            "'self_collision_near', 'self_collision_coal', 'self_collision_coal_near'); the flows the trap "
+            "and clutter suites run for each Wasserstein method ('suite_METHOD'), and one solve of the "
+            "posture proposal's IK postures ('posture_solve', the IK starts in the samples column)."
         ),
     )
     parser.add_argument("--calls", type=int, default=2000, help="timed calls per case (default 2000)")

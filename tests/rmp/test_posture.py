@@ -8,7 +8,7 @@ import pytest
 import rmp
 import robots
 from rmp.geometry.obstacle_set import ObstacleSet
-from rmp.leaves.postures import PostureModel, clearances, distinct, path_clearance
+from rmp.leaves.postures import PostureModel, clearances, distinct, path_clearance, solve_ik
 
 WALL = rmp.Box([0.50, 0.0, 0.40], [0.015, 0.15, 0.20])
 TARGET = np.array([0.66, 0.0, 0.40])
@@ -60,6 +60,37 @@ def test_postures_reach_the_target_clear_of_every_obstacle(arm):
     for i in range(len(postures)):  # distinct postures
         for j in range(i):
             assert np.linalg.norm(postures[i] - postures[j]) >= leaf.separation
+
+
+@pytest.mark.parametrize("arm", ["panda", "ur5-by-path"])
+def test_compiled_ik_is_the_pinocchio_loop(arm):
+    """The compiled IK and clearances give the Pinocchio loops' results to round-off, with every kind."""
+    robot = load(arm)
+    boxes, target = trap(arm.removesuffix("-by-path"), 1)
+    obstacles = ObstacleSet(
+        [
+            *boxes,
+            rmp.Sphere(target + [0.0, 0.0, 0.12], 0.05),
+            rmp.Capsule(target + [-0.1, -0.15, -0.1], target + [-0.1, 0.15, -0.1], 0.03),
+            rmp.Plane([0.0, 0.0, 1.0], -0.02),
+        ]
+    )
+    compiled, reference = PostureModel(robot), PostureModel(robot)
+    assert compiled.chain is not None
+    reference.chain = None  # the Pinocchio loops
+    rng = np.random.default_rng(5)
+    starts = np.vstack([robot.home, rng.uniform(compiled.low, compiled.high, (15, robot.nq))])
+    Q, errors = solve_ik(compiled, target, starts, obstacles, 0.06)
+    Q_ref, errors_ref = solve_ik(reference, target, starts, obstacles, 0.06)
+    np.testing.assert_allclose(Q, Q_ref, rtol=0.0, atol=1e-10)
+    np.testing.assert_allclose(errors, errors_ref, rtol=0.0, atol=1e-12)
+    assert (errors < 0.005).sum() >= 8  # most starts reach the target (the leaf's ik_tolerance)
+    free, _ = solve_ik(compiled, target, starts)  # the clearance push moved the solutions
+    assert np.abs(free - Q).max() > 0.1
+    np.testing.assert_allclose(free, solve_ik(reference, target, starts)[0], rtol=0.0, atol=1e-10)
+    np.testing.assert_allclose(
+        clearances(compiled, Q, obstacles), clearances(reference, Q, obstacles), rtol=0.0, atol=1e-12
+    )
 
 
 def test_path_clearance_sees_the_wall_on_a_straight_joint_path():

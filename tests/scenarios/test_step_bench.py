@@ -20,7 +20,7 @@ def test_bench_step_json_lists_every_case(capsys):
     rows = json.loads(capsys.readouterr().out)
     base = {"case", "resolver", "obstacles", "median_us", "p90_us"}
     for row in rows:  # the Wasserstein rows name their sample count in a key of its own, batch rows B
-        extra = {"samples"} if row["resolver"] == "wasserstein" else set()
+        extra = {"samples"} if row["resolver"] == "wasserstein" or row["case"] == "posture_solve" else set()
         extra = {"batch", "speedup"} if row["case"].startswith("batch") else extra
         assert set(row) == base | extra, row
     assert all(row["median_us"] > 0 and row["p90_us"] >= row["median_us"] for row in rows)
@@ -43,6 +43,8 @@ def test_bench_step_json_lists_every_case(capsys):
     suite = {(row["case"], row["samples"]) for row in rows if row["case"].startswith("suite_")}
     assert {(f"suite_{m}", 32) for m in SUITE_METHODS} == suite
     assert {(case, "deterministic", 0) for case in SELF_COLLISION_CASES} <= cases
+    (solve,) = [row for row in rows if row["case"] == "posture_solve"]
+    assert solve["samples"] == 32 and solve["obstacles"] >= 1
 
 
 def test_bench_step_rejects_too_few_calls(capsys):
