@@ -86,6 +86,14 @@ PICTURES = [
         ["--duration", "0.6"],
     ),
     Picture(
+        "posture_escape",
+        "docs/gallery/posture_escape.png",
+        "A generated trap where the tool's and the body's ways around the wall stall: the posture proposal "
+        "takes the Panda to a collision-free IK posture for the target, through a via point around the wall.",
+        ["run", "docs/gallery/trap-panda-4242-7.toml", "--ghosts", "3", "--snapshot", "{out}"],
+        ["--duration", "0.6"],
+    ),
+    Picture(
         "robot_spheres",
         "docs/robot_spheres.png",
         "The UR5, loaded by its URDF path, with its fitted control spheres.",

@@ -18,7 +18,7 @@ from rmp.geometry.obstacle_set import ObstacleSet
 from rmp.geometry.primitives import Primitive
 from rmp.kinematics import Kinematics
 from rmp.leaves.base import Leaf, LeafTerms
-from rmp.leaves.postures import PostureModel, clearances, distinct, path_clearance, solve_ik
+from rmp.leaves.postures import PostureModel, clearances, distinct, path_clearance, solve_ik, via_point
 from rmp.maps.joints import JointSpace
 
 
@@ -43,22 +43,30 @@ class PostureProposal(Leaf):
     ``engage_distance`` [m] of an obstacle. Then an *episode* starts: a posture is *open* when the straight
     joint-space segment from ``q`` to it keeps every control sphere at least ``path_clearance`` [m] from the
     obstacles (:func:`~rmp.leaves.postures.path_clearance`; negative: an overlap of the straight segment
-    that the collision leaf bends around is tolerated), and the nearest open posture not tried yet in the
-    episode is *chosen*. When ``|q - q*_chosen|`` has not shrunk by ``progress`` [rad] over ``retry_steps``
-    steps, the chosen posture counts as tried and the next one is chosen. The episode ends (the leaf is off
-    and watches for being stuck again) when the tool is within ``release_distance`` [m] of the target, ``q``
-    within ``release_posture`` [rad] of the chosen posture, or no posture is left to choose. Outside
+    that the collision leaf bends around is tolerated). When the straight segment comes closer to the
+    obstacles than ``c = min(via_clearance, c(q), c(q*))`` [m] (``c(.)`` the clearance of a configuration:
+    closer than its ends and ``via_clearance``), a *via point* ``q_v`` is sought
+    (:func:`~rmp.leaves.postures.via_point`: ``via_points`` seeded draws about the segment with deviation
+    ``via_spread`` [rad], the shortest path ``q -> q_v -> q*`` whose two segments clear ``c``); if one is
+    found the posture is open through it. The nearest open posture not tried yet in the episode (by the
+    length of its path) is *chosen*. When that length has not shrunk by ``progress`` [rad] over
+    ``retry_steps`` steps, the chosen posture counts as tried and the next one is chosen. The episode ends
+    (the leaf is off and watches for being stuck again) when the tool is within ``release_distance`` [m] of
+    the target, ``q`` within ``release_posture`` [rad] of the chosen posture, or no posture is left to
+    choose. Outside
     episodes the policy returns ``None``: the flow is exactly the flow without the leaf.
 
-    In an episode, with ``e_m = q*_m - q``:
+    In an episode, with ``e_m = q*_m - q`` (``e_m = q_v - q`` while posture ``m`` has a via point farther
+    than ``via_release`` [rad]; within it the via point is dropped):
 
     - accelerations: ``K = n_samples`` samples ``y_k = k_p e_m / max(1, |e_m| / r) - k_d q_dot + s eps_k``
       (``k_p = position_gain`` [1/s^2], ``k_d = damping_gain`` [1/s], ``r = robust_position_term_thresh``
       [rad], ``s = sample_std`` [rad/s^2], ``eps_k ~ N(0, I)`` seeded by ``seed``), all toward the chosen
       posture (``commit = 1``) or split evenly between the open postures not tried (``commit = 0``);
       ``Samples.labels`` = the posture;
-    - metric ``M = mu I`` (``mu = metric_scalar``), about the pulled-back metric of the target leaf far
-      from its goal, so that the posture change wins over the target's straight pull while the collision
+    - metric ``M = mu I`` (``mu = metric_scalar``), ten times the pulled-back metric of the target leaf far
+      from its goal, so that the posture change wins over the target's straight pull and the detours'
+      ways (at one time their size the arm stalled half way, the pulls in balance) while the collision
       leaf's barrier still rules near the obstacles.
     """
 
@@ -68,7 +76,7 @@ class PostureProposal(Leaf):
         "position_gain": 30.0,
         "damping_gain": 10.0,
         "robust_position_term_thresh": 1.0,
-        "metric_scalar": 10000.0,
+        "metric_scalar": 100000.0,
         "sample_std": 1.0,
         "n_samples": 32,
         "n_starts": 32,
@@ -87,6 +95,10 @@ class PostureProposal(Leaf):
         "release_distance": 0.01,
         "release_posture": 0.1,
         "path_clearance": -0.05,
+        "via_points": 256,
+        "via_spread": 0.8,
+        "via_clearance": 0.05,
+        "via_release": 0.2,
         "commit": 1,
     }
 
@@ -99,6 +111,10 @@ class PostureProposal(Leaf):
                 raise InvalidGain(f"{self.name}: {key} must be >= {2 if key == 'n_samples' else 1}")
         self.seed = int(seed)
         self.rng = np.random.default_rng(seed)
+        if int(self.via_points) < 0:
+            raise InvalidGain(f"{self.name}: via_points must be >= 0 (0: no via points)")
+        self._via_rng = np.random.default_rng([self.seed, 1])  # its own stream: the samples' stay the same
+        self._vias: dict[int, np.ndarray] = {}
         self.set_target(target)
         self.update(obstacles)
         self.postures = np.zeros((0, 0))
@@ -192,6 +208,7 @@ class PostureProposal(Leaf):
             if far < self.release_distance or gap < self.release_posture:
                 self.active, self._count, self.chosen, self._closest = False, 0, None, far
                 return None
+            gap = self._remaining(self.chosen, q)
             if gap < self._best - self.progress:
                 self._best, self._count = gap, 0
             else:
@@ -220,7 +237,8 @@ class PostureProposal(Leaf):
         self.open_postures = tuple(int(w) for w in ways)
         K = int(self.n_samples)
         labels = ways[np.arange(K) % len(ways)]
-        e = self.postures[labels] - q  # (K, nv)
+        goals = {int(m): self._goal(int(m), q) for m in ways}
+        e = np.array([goals[int(m)] for m in labels]) - q  # (K, nv)
         gain = self.position_gain / np.maximum(
             1.0, np.linalg.norm(e, axis=1) / self.robust_position_term_thresh
         )
@@ -236,14 +254,43 @@ class PostureProposal(Leaf):
         if not self._open:
             self.chosen = None
             return
-        distances = [np.linalg.norm(self.postures[m] - q) for m in self._open]
+        distances = [self._remaining(m, q) for m in self._open]
         self.chosen = self._open[int(np.argmin(distances))]
         self._best = float(min(distances))
 
     def _check_open(self, q) -> None:
-        """Which postures are open from ``q`` (class docstring)."""
-        self._open = tuple(
-            m
-            for m in range(len(self.postures))
-            if path_clearance(self._model, q, self.postures[m], self.obstacles) >= self.path_clearance
-        )
+        """Which postures not tried are open from ``q``, and their via points (class docstring)."""
+        pm, opened, self._vias = self._model, [], {}
+        ends = clearances(pm, np.vstack([q[None], self.postures]), self.obstacles)
+        for m in range(len(self.postures)):
+            if m in self._tried:
+                continue
+            direct = path_clearance(pm, q, self.postures[m], self.obstacles)
+            needed = min(self.via_clearance, ends[0], ends[m + 1])
+            if direct < needed and self.via_points > 0:
+                via, clear = via_point(
+                    pm, q, self.postures[m], self.obstacles, self._via_rng, int(self.via_points),
+                    self.via_spread, needed,
+                )  # fmt: skip
+                if clear >= needed:
+                    self._vias[m] = via
+                    opened.append(m)
+                    continue
+            if direct >= self.path_clearance:
+                opened.append(m)
+        self._open = tuple(opened)
+
+    def _goal(self, m: int, q) -> np.ndarray:
+        """Where the pull toward posture ``m`` points: its via point until within ``via_release``, then it."""
+        via = self._vias.get(m)
+        if via is not None and np.linalg.norm(via - q) < self.via_release:
+            del self._vias[m]
+            via = None
+        return self.postures[m] if via is None else via
+
+    def _remaining(self, m: int, q) -> float:
+        """The joint-space length [rad] of posture ``m``'s path from ``q``: through its via point if any."""
+        via = self._vias.get(m)
+        if via is None:
+            return float(np.linalg.norm(self.postures[m] - q))
+        return float(np.linalg.norm(via - q) + np.linalg.norm(self.postures[m] - via))

@@ -10,7 +10,9 @@ the collision leaf, the robot model and its control spheres):
 - :func:`distinct`: a greedy clustering, nearest to a reference configuration first, that keeps solutions
   at least a joint distance apart (one representative per posture);
 - :func:`path_clearance`: the smallest clearance along the straight joint-space segment between two
-  configurations.
+  configurations, measured every :data:`PATH_STEP` radians;
+- :func:`via_point`: a configuration through which two straight segments join two configurations clear of
+  the obstacles, found among seeded draws.
 
 On chains of 1-DoF joints (every registered arm) :func:`solve_ik` and :func:`clearances` run compiled
 (:mod:`rmp.leaves.posture_kernels`): the same iterations as the Pinocchio loops kept here for other models,
@@ -195,12 +197,73 @@ def clearances(pm: PostureModel, Q: np.ndarray, obstacles: ObstacleSet) -> np.nd
     )
 
 
+#: the largest joint-space step [rad] between the configurations a path's check measures
+PATH_STEP = 0.05
+
+
 def path_clearance(
-    pm: PostureModel, q0: np.ndarray, q1: np.ndarray, obstacles: ObstacleSet, points: int = 8
+    pm: PostureModel, q0: np.ndarray, q1: np.ndarray, obstacles: ObstacleSet, points: int | None = None
 ) -> float:
-    """The smallest clearance [m] at ``points`` configurations evenly spaced on ``(q0, q1]`` (joint space)."""
+    """The smallest clearance [m] at configurations evenly spaced on ``(q0, q1]`` (joint space).
+
+    ``points`` of them; by default ``max(8, ceil(|q1 - q0| / PATH_STEP))``.
+    """
+    if points is None:
+        points = _points(float(np.linalg.norm(q1 - q0)))
     s = np.arange(1, points + 1)[:, None] / points
     return float(clearances(pm, q0 + s * (q1 - q0), obstacles).min())
+
+
+def via_point(
+    pm: PostureModel,
+    q0: np.ndarray,
+    q1: np.ndarray,
+    obstacles: ObstacleSet,
+    rng: np.random.Generator,
+    count: int = 256,
+    spread: float = 0.8,
+    needed: float = 0.0,
+) -> tuple[np.ndarray, float]:
+    """A via configuration ``q_v`` for the joint path ``q0 -> q_v -> q1`` and that path's clearance [m].
+
+    Draws ``count`` candidates ``q_v = q0 + t (q1 - q0) + spread eps`` (``t ~ U(0.2, 0.8)``,
+    ``eps ~ N(0, I)``, ``spread`` [rad]; clipped to the limits). A path's clearance is the smallest over
+    its two segments: first measured at 8 configurations per segment (which overestimates it: a sphere
+    can pass an obstacle between two of them), then, for those that clear ``needed`` [m] there, shortest
+    path ``|q_v - q0| + |q1 - q_v|`` first and 16 at a time, at :data:`PATH_STEP` as
+    :func:`path_clearance` does. Returns the shortest that clears ``needed`` at that resolution; when none
+    does, the one of the largest clearance (measured finely if any was).
+    """
+    n = len(q0)
+    t = rng.uniform(0.2, 0.8, (count, 1))
+    V = np.clip(q0 + t * (q1 - q0) + spread * rng.standard_normal((count, n)), pm.low, pm.high)
+    coarse = _legs_clearance(pm, q0, q1, V, obstacles, 8)
+    length = np.linalg.norm(V - q0, axis=1) + np.linalg.norm(q1 - V, axis=1)
+    order = np.flatnonzero(coarse >= needed)
+    order = order[np.argsort(length[order], kind="stable")]
+    best, best_clear = int(np.argmax(coarse)), float(coarse.max())
+    checked = False
+    for chunk in np.array_split(order, max(1, -(-len(order) // 16))) if len(order) else ():
+        legs = np.maximum(np.linalg.norm(V[chunk] - q0, axis=1), np.linalg.norm(q1 - V[chunk], axis=1))
+        fine = _legs_clearance(pm, q0, q1, V[chunk], obstacles, _points(float(legs.max())))
+        good = np.flatnonzero(fine >= needed)
+        if len(good):  # the chunk is in order of length: its first good one is the shortest
+            return V[chunk[good[0]]], float(fine[good[0]])
+        if not checked or fine.max() > best_clear:
+            best, best_clear, checked = int(chunk[np.argmax(fine)]), float(fine.max()), True
+    return V[best], best_clear
+
+
+def _points(length: float) -> int:
+    """Configurations per segment of ``length`` [rad] for :data:`PATH_STEP` spacing (at least 8)."""
+    return max(8, int(np.ceil(length / PATH_STEP)))
+
+
+def _legs_clearance(pm, q0, q1, V, obstacles, points: int) -> np.ndarray:
+    """The clearance (M,) [m] of each path ``q0 -> V[m] -> q1`` at ``points`` configurations per segment."""
+    s = (np.arange(1, points + 1) / points)[None, :, None]
+    legs = np.concatenate([q0 + s * (V[:, None] - q0), V[:, None] + s * (q1 - V[:, None])], axis=1)
+    return clearances(pm, legs.reshape(-1, len(q0)), obstacles).reshape(len(V), 2 * points).min(axis=1)
 
 
 def distinct(Q: np.ndarray, reference: np.ndarray, separation: float, count: int) -> np.ndarray:

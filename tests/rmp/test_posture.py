@@ -8,7 +8,7 @@ import pytest
 import rmp
 import robots
 from rmp.geometry.obstacle_set import ObstacleSet
-from rmp.leaves.postures import PostureModel, clearances, distinct, path_clearance, solve_ik
+from rmp.leaves.postures import PostureModel, clearances, distinct, path_clearance, solve_ik, via_point
 
 WALL = rmp.Box([0.50, 0.0, 0.40], [0.015, 0.15, 0.20])
 TARGET = np.array([0.66, 0.0, 0.40])
@@ -106,6 +106,28 @@ def test_path_clearance_sees_the_wall_on_a_straight_joint_path():
     assert clearances(model, q0[None], wall)[0] > 0.0
 
 
+@pytest.mark.parametrize("arm", ["panda", "ur5-by-path"])
+def test_via_point_joins_a_blocked_straight_path_clear_of_the_wall(arm):
+    """From home to a posture behind the trap's wall: the straight path crosses it, the via path clears it."""
+    robot = load(arm)
+    obstacles, target = trap(arm.removesuffix("-by-path"), 2)
+    leaf = rmp.leaves.PostureProposal(target, obstacles, seed=3)
+    flow_with(robot, obstacles, target, [leaf])
+    model, wall = PostureModel(robot), ObstacleSet(obstacles)
+    home = robot.home
+    blocked = [p for p in leaf.solve(home) if path_clearance(model, home, p, wall) < 0.0]
+    assert blocked
+    found = 0
+    for posture in blocked:
+        via, clear = via_point(model, home, posture, wall, np.random.default_rng(0), needed=0.0)
+        assert (via >= model.low).all() and (via <= model.high).all()
+        legs = [path_clearance(model, home, via, wall, 200), path_clearance(model, via, posture, wall, 200)]
+        dense = min(legs)
+        assert dense == pytest.approx(clear, abs=0.005)  # the legs' own check is fine enough
+        found += clear >= 0.0
+    assert found >= 1
+
+
 def test_distinct_keeps_the_nearest_of_each_cluster():
     Q = np.array([[0.0, 0.0], [0.1, 0.0], [2.0, 0.0], [2.05, 0.1], [5.0, 0.0]])
     assert distinct(Q, np.zeros(2), 1.0, 10).tolist() == [0, 2, 4]
@@ -159,6 +181,8 @@ def test_leaf_is_off_far_from_obstacles_and_without_them():
 def test_posture_parameters_are_validated():
     with pytest.raises(rmp.errors.InvalidGain, match="n_samples"):
         rmp.leaves.PostureProposal(TARGET, [WALL], n_samples=1)
+    with pytest.raises(rmp.errors.InvalidGain, match="via_points"):
+        rmp.leaves.PostureProposal(TARGET, [WALL], via_points=-1)
     with pytest.raises(rmp.errors.InvalidGain, match="unknown parameter"):
         rmp.leaves.PostureProposal(TARGET, [WALL], ways=2)
     with pytest.raises(rmp.errors.ShapeError):

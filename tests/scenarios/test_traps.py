@@ -203,3 +203,21 @@ def test_posture_proposal_solves_traps_the_tool_and_body_proposals_fail(arm, ind
     escaped = run_scenario(with_method(scenario, "wasserstein-sample-4way-body-posture")).metrics
     assert not stalled["success"] and stalled["collisions"] == 0
     assert escaped["success"] and escaped["collisions"] == 0
+
+
+#: (arm, trap index) of seed 4242 that the posture proposal solves only through a via point
+VIA_ESCAPES = [("panda", 7), ("ur5", 37)]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("arm", "index"), VIA_ESCAPES, ids=[f"{a}-{i}" for a, i in VIA_ESCAPES])
+def test_posture_via_points_solve_traps_the_straight_posture_pull_fails(arm, index):
+    from scenarios.runner import run_scenario
+
+    scenario = with_method(
+        generate("traps", index + 1, seed=4242, robot=arm)[index], "wasserstein-sample-4way-body-posture"
+    )
+    straight = scenario.model_copy(update={"leaves": {**scenario.leaves, "posture_rmp": {"via_points": 0}}})
+    stalled, escaped = run_scenario(straight).metrics, run_scenario(scenario).metrics
+    assert not stalled["success"] and stalled["collisions"] == 0
+    assert escaped["success"] and escaped["collisions"] == 0
