@@ -53,8 +53,7 @@ class PostureProposal(Leaf):
     ``retry_steps`` steps, the chosen posture counts as tried and the next one is chosen. The episode ends
     (the leaf is off and watches for being stuck again) when the tool is within ``release_distance`` [m] of
     the target, ``q`` within ``release_posture`` [rad] of the chosen posture, or no posture is left to
-    choose. Outside
-    episodes the policy returns ``None``: the flow is exactly the flow without the leaf.
+    choose. Outside episodes the policy returns ``None``: the flow is exactly the flow without the leaf.
 
     In an episode, with ``e_m = q*_m - q`` (``e_m = q_v - q`` while posture ``m`` has a via point farther
     than ``via_release`` [rad]; within it the via point is dropped):
@@ -65,9 +64,9 @@ class PostureProposal(Leaf):
       posture (``commit = 1``) or split evenly between the open postures not tried (``commit = 0``);
       ``Samples.labels`` = the posture;
     - metric ``M = mu I`` (``mu = metric_scalar``), ten times the pulled-back metric of the target leaf far
-      from its goal, so that the posture change wins over the target's straight pull and the detours'
-      ways (at one time their size the arm stalled half way, the pulls in balance) while the collision
-      leaf's barrier still rules near the obstacles.
+      from its goal, so that the posture change wins over the target's straight pull and the detours' ways
+      (with a metric of their size, ``10^4 I``, the arm stalled half way, the pulls in balance) while the
+      collision leaf's barrier still rules near the obstacles.
     """
 
     name = "posture_rmp"
@@ -87,7 +86,7 @@ class PostureProposal(Leaf):
         "separation": 0.8,
         "max_postures": 4,
         "engage_distance": 0.04,
-        "reach_distance": 0.03,
+        "reach_distance": 0.01,
         "stuck_progress": 0.01,
         "stuck_steps": 300,
         "retry_steps": 300,
@@ -250,7 +249,6 @@ class PostureProposal(Leaf):
         self._count = 0
         self._best = np.inf
         self._check_open(q)
-        self._open = tuple(m for m in self._open if m not in self._tried)
         if not self._open:
             self.chosen = None
             return
