@@ -70,20 +70,23 @@ def test_clutter_compare_reports_each_kind_and_each_method_against_the_determini
     assert "success_rate_symmetric" not in rows["deterministic"]
 
 
-#: (arm, scene of seed 4242, method): clutter scenes the deterministic resolver fails and the method solves
+#: (arm, seed, scene, method): clutter scenes the deterministic resolver fails and the method solves
 CLUTTER_ESCAPES = [
-    ("panda", 37, "wasserstein-sample-4way-body"),
-    ("ur5", 1, "wasserstein-sample-4way-body-posture"),
+    ("panda", 4242, 37, "wasserstein-sample-4way-body"),
+    ("ur5", 4242, 1, "wasserstein-sample-4way-body-posture"),
+    ("xarm7", 7, 23, "wasserstein-sample-4way-body-posture"),  # none of seed 4242's 40 scenes
 ]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("arm", "index", "method"), CLUTTER_ESCAPES, ids=[a for a, _, _ in CLUTTER_ESCAPES])
-def test_a_clutter_scene_the_deterministic_fails_and_wasserstein_solves(arm, index, method):
+@pytest.mark.parametrize(
+    ("arm", "seed", "index", "method"), CLUTTER_ESCAPES, ids=[a for a, _, _, _ in CLUTTER_ESCAPES]
+)
+def test_a_clutter_scene_the_deterministic_fails_and_wasserstein_solves(arm, seed, index, method):
     from scenarios.runner import run_scenario
     from scenarios.traps import with_method
 
-    scenario = generate("clutter", index + 1, seed=4242, robot=arm)[index]
+    scenario = generate("clutter", index + 1, seed=seed, robot=arm)[index]
     stalled = run_scenario(with_method(scenario, "deterministic")).metrics
     solved = run_scenario(with_method(scenario, method)).metrics
     assert not stalled["success"] and stalled["collisions"] == 0, scenario.name
