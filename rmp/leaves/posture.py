@@ -32,7 +32,8 @@ class PostureProposal(Leaf):
     [m]) from ``n_starts`` starts (the present configuration, the robot's home, seeded draws about the
     present configuration with deviation ``start_spread`` [rad], seeded uniform draws within the joint
     limits); the solutions within ``ik_tolerance`` [m] of the target whose control spheres clear every
-    obstacle by ``posture_clearance`` [m] are clustered (:func:`~rmp.leaves.postures.distinct`,
+    obstacle by ``posture_clearance`` [m] (by ``min_clearance`` [m] when none does: a target among close
+    obstacles, as in a bin or a shelf) are clustered (:func:`~rmp.leaves.postures.distinct`,
     ``separation`` [rad], at most ``max_postures``, nearest to the present configuration first) into the
     postures ``q*_m`` (labels ``m = 0, 1, ...``). The solve runs inside the control step where it is first
     needed: 1.5-3 ms for 32 starts on the registered arms (compiled; the compiled code is loaded when the leaf
@@ -81,6 +82,7 @@ class PostureProposal(Leaf):
         "n_starts": 32,
         "ik_tolerance": 0.005,
         "posture_clearance": 0.015,
+        "min_clearance": 0.005,
         "ik_margin": 0.06,
         "start_spread": 0.7,
         "separation": 0.8,
@@ -174,7 +176,9 @@ class PostureProposal(Leaf):
         good = errors < self.ik_tolerance
         Q = Q[good]
         if len(Q):
-            Q = Q[clearances(pm, Q, self.obstacles) >= self.posture_clearance]
+            clear = clearances(pm, Q, self.obstacles)
+            floor = self.posture_clearance if (clear >= self.posture_clearance).any() else self.min_clearance
+            Q = Q[clear >= floor]
         self.postures = Q[distinct(Q, q, self.separation, int(self.max_postures))] if len(Q) else Q
         self._stale = False
         return self.postures

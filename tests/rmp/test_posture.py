@@ -63,6 +63,27 @@ def test_postures_reach_the_target_clear_of_every_obstacle(arm):
 
 
 @pytest.mark.parametrize("arm", ["panda", "ur5-by-path"])
+def test_postures_fall_back_to_the_smaller_clearance_only_when_none_clears_the_larger(arm):
+    robot = load(arm)
+    obstacles, target = trap(arm.removesuffix("-by-path"))
+    model, wall = PostureModel(robot), ObstacleSet(obstacles)
+
+    def postures(**params):
+        leaf = rmp.leaves.PostureProposal(target, obstacles, seed=3, **params)
+        flow_with(robot, obstacles, target, [leaf])
+        return leaf.solve(robot.home)
+
+    usual = postures()
+    assert len(usual) and (clearances(model, usual, wall) >= 0.015).all()
+    np.testing.assert_array_equal(postures(min_clearance=-1.0), usual)  # some clear 1.5 cm: no fallback
+    # none clears 1 m: those that clear min_clearance, filtered as the usual ones are
+    np.testing.assert_array_equal(postures(posture_clearance=1.0, min_clearance=0.015), usual)
+    fallback = postures(posture_clearance=1.0)
+    assert len(fallback) and (clearances(model, fallback, wall) >= 0.005).all()
+    assert len(postures(posture_clearance=1.0, min_clearance=1.0)) == 0
+
+
+@pytest.mark.parametrize("arm", ["panda", "ur5-by-path"])
 def test_compiled_ik_is_the_pinocchio_loop(arm):
     """The compiled IK and clearances give the Pinocchio loops' results to round-off, with every kind."""
     robot = load(arm)
