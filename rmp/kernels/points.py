@@ -142,11 +142,15 @@ def attached_positions(T, joints, offsets):
 def _positions_into(T, joints, offsets, out):
     """Write ``out[i] = T[joints[i]] (offsets[i], 1)`` for every point ``i``."""
     for i in range(joints.shape[0]):
-        Tj = T[joints[i]]
-        for a in range(3):
-            out[i, a] = (
-                Tj[a, 0] * offsets[i, 0] + Tj[a, 1] * offsets[i, 1] + Tj[a, 2] * offsets[i, 2] + Tj[a, 3]
-            )
+        attached_point(T, joints[i], offsets[i], out[i])
+
+
+@inline
+def attached_point(T, joint, offset, out):
+    """Write ``out = T[joint] (offset, 1)`` (3,): the world position of a point fixed in a joint's frame."""
+    Tj = T[joint]
+    for a in range(3):
+        out[a] = Tj[a, 0] * offset[0] + Tj[a, 1] * offset[1] + Tj[a, 2] * offset[2] + Tj[a, 3]
 
 
 @inline

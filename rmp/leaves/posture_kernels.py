@@ -22,7 +22,7 @@ import numpy as np
 
 from rmp.geometry.distance import distance_terms, signed_distance
 from rmp.kernels.jit import inline, njit
-from rmp.kernels.points import joint_jacobians, joint_placements, point_terms_into
+from rmp.kernels.points import attached_point, joint_jacobians, joint_placements, point_terms_into
 
 #: largest joint step [rad] of one iteration
 STEP_CAP = 0.5
@@ -68,7 +68,7 @@ def solve_positions(
                 g[:] = 0.0
                 pushed = False
                 for s in range(joints.shape[0]):
-                    _attached(T, joints[s], offsets[s], centre)
+                    attached_point(T, joints[s], offsets[s], centre)
                     d, nearest = _nearest(centre, kinds, params)
                     d -= radii[s]
                     if d >= margin:
@@ -112,7 +112,7 @@ def configuration_clearances(Q, chain, axes, local, joints, offsets, radii, kind
         joint_placements(Q[n], chain, axes, local, T)
         best = np.inf
         for s in range(joints.shape[0]):
-            _attached(T, joints[s], offsets[s], centre)
+            attached_point(T, joints[s], offsets[s], centre)
             d = _nearest(centre, kinds, params)[0] - radii[s]
             if d < best:
                 best = d
@@ -121,17 +121,9 @@ def configuration_clearances(Q, chain, axes, local, joints, offsets, radii, kind
 
 
 @inline
-def _attached(T, joint, offset, out):
-    """``out = T[joint] (offset, 1)``: the world position of a point fixed in a joint's frame."""
-    Tj = T[joint]
-    for a in range(3):
-        out[a] = Tj[a, 0] * offset[0] + Tj[a, 1] * offset[1] + Tj[a, 2] * offset[2] + Tj[a, 3]
-
-
-@inline
 def _error(T, tool_joint, tool_offset, target, tool, e):
     """The tool position into ``tool`` and ``e = target - tool``."""
-    _attached(T, tool_joint, tool_offset, tool)
+    attached_point(T, tool_joint, tool_offset, tool)
     for a in range(3):
         e[a] = target[a] - tool[a]
 
