@@ -4,13 +4,16 @@ For dataset generation and learning, a flow is often evaluated at many states th
 with each other. :func:`step_batch` runs, for every state ``(Q[b], V[b])``, the joint placements, the WORLD
 joint Jacobian and its time derivative (:func:`rmp.kernels.fused.joint_jacobians`, equal to Pinocchio's to
 about 1e-15), the flow's compiled program (:mod:`rmp.fused`) and the resolve, inside one call
-(:func:`rmp.kernels.fused.batch_step`). Row ``b`` equals ``flow.step(Q[b], V[b])`` to 1e-12.
+(:func:`rmp.kernels.fused.batch_step`). Row ``b`` equals ``flow.step(Q[b], V[b])`` to 1e-12 (where coal
+measures a link pair, to coal's round-off: its GJK/EPA start from its previous calls).
 
 What batches: every leaf of :data:`rmp.fused.FUSED` (``Target`` on a frame, ``OrientationTarget``,
 ``JointLimits``, ``Damping``, ``CSpaceTarget``, ``JointVelocityCap``, ``CollisionAvoidance`` on primitive
-obstacles), the ``Deterministic`` and ``Constrained`` resolvers (the constrained one solves the box QP,
-state by state, where the free answer leaves the box), robots whose joints are all 1-DoF revolute or
-prismatic. Anything else raises :class:`rmp.errors.BatchError` naming it and listing what batches.
+obstacles, ``SelfCollisionAvoidance`` on its culled map: a state where two link polytopes touch or overlap,
+or two links of other shapes are near, is stepped on its own, through coal), the ``Deterministic`` and
+``Constrained`` resolvers (the constrained one solves the box QP, state by state, where the free answer
+leaves the box), robots whose joints are all 1-DoF revolute or prismatic. Anything else raises
+:class:`rmp.errors.BatchError` naming it and listing what batches.
 A batch leaves the flow as it was: ``leaf.last``, ``last_min_distance`` and ``flow.last_qdd`` keep the
 values of the last :meth:`rmp.Flow.step`.
 """
@@ -108,6 +111,10 @@ def step_batch(flow, Q, V, threads: int | None = 1) -> np.ndarray:
         status, fs, As = rows(0, B)
     else:
         status, fs, As = _in_threads(rows, B, workers)
+    alone = np.flatnonzero(status == kernel.YIELDED)
+    if alone.size:
+        _step_alone(flow, Q, V, alone, qdd, fs, As)
+        status[alone] = solve.OK
     bad = np.flatnonzero(status != solve.OK)
     if bad.size:
         _raise(int(status[bad[0]]), int(bad[0]), resolver.ridge)
@@ -118,6 +125,27 @@ def step_batch(flow, Q, V, threads: int | None = 1) -> np.ndarray:
         for b in np.flatnonzero(~((lb <= qdd) & (qdd <= ub)).all(axis=1)).tolist():
             qdd[b] = resolver.solve_box(As[b], fs[b], lb[b], ub[b])
     return qdd
+
+
+def _step_alone(flow, Q, V, rows, qdd, fs, As) -> None:
+    """Rows whose self-collision leaf left a pair to coal: one flow step each, then the flow as it was.
+
+    Each row's root RMP goes to ``fs``, ``As`` and its resolve to ``qdd`` (as :meth:`rmp.Flow.step`); the
+    flow's per-step state is then recomputed at its last step's state (or cleared if it has not stepped).
+    """
+    plan, last_qdd = flow.plan(), flow.last_qdd
+    q, v = plan.q, plan.v
+    for b in rows.tolist():
+        problem = flow.pullback(Q[b], V[b])
+        fs[b], As[b] = problem.f, problem.M
+        qdd[b] = flow.resolver.resolve(problem)
+    if q is not None:
+        flow.pullback(q, v)
+    else:
+        plan.stamp, plan.q, plan.v = 0, None, None
+        for leaf in flow.leaves:
+            leaf._last, leaf._last_stamp = None, 0
+    flow.last_qdd = last_qdd
 
 
 def _threads(threads: int | None, B: int) -> int:

@@ -23,9 +23,11 @@ from rmp.leaves.cspace import CSpaceTarget
 from rmp.leaves.damping import Damping
 from rmp.leaves.joint_limits import JointLimits
 from rmp.leaves.orientation import OrientationTarget
+from rmp.leaves.self_collision import SelfCollisionAvoidance
 from rmp.leaves.target import Target
 from rmp.leaves.velocity_cap import JointVelocityCap
 from rmp.maps.base import EDITS
+from rmp.maps.culled_distance import CulledPairDistance
 from rmp.maps.frame_axis import FrameAxes
 from rmp.maps.frame_position import FramePosition
 from rmp.maps.joints import JointLimitDistance, JointSpace
@@ -148,6 +150,18 @@ def _obstacle_rows(leaf, index: int) -> tuple[int, int]:
     return params + distance.PARAMS * index, params + distance.PARAMS * count + 3 * index
 
 
+def _self_collision(leaf):
+    m, h = leaf.map, leaf.map.hulls
+    joints, ends, radii, first, second, threshold = m._broad[:6]
+    joint_a, joint_b, cutoff = m._narrow[3], m._narrow[4], m._narrow[6]
+    sizes = (len(joints), len(first), len(h.vertices), len(h.neighbours), h.table.shape[1])
+    floats = _floats(
+        leaf.weight, threshold, cutoff, _gains(leaf, BARRIER_GAINS), ends, radii, h.centres, h.vertices
+    )
+    ints = _ints(sizes, joints, first, second, joint_a, joint_b, h.hulls, h.table, h.neighbours, h.offsets)
+    return kernel.SELF_COLLISION, floats, ints
+
+
 #: leaf class -> (its map class, the packing function); a leaf fuses when both types match exactly
 FUSED = {
     Target: (FramePosition, _target),
@@ -157,6 +171,7 @@ FUSED = {
     CSpaceTarget: (JointSpace, _cspace),
     JointVelocityCap: (JointSpace, _velocity_cap),
     CollisionAvoidance: (SphereObstacleDistance, _collision),
+    SelfCollisionAvoidance: (CulledPairDistance, _self_collision),
 }
 
 
@@ -167,6 +182,8 @@ def fusible(leaf) -> bool:
         return False
     if type(leaf) is CollisionAvoidance:
         return not leaf.map._has_fields
+    if type(leaf) is SelfCollisionAvoidance:
+        return hasattr(leaf.map, "_broad")  # bound (a flow's leaves are)
     return True
 
 
@@ -223,9 +240,13 @@ class Plan:
         """Pack every fused leaf's current parameters into the program's arrays."""
         self.segments = [FUSED[type(leaf)][1](leaf) for leaf in self.fused]
         rows, fo, io, outputs, pair_size = [], 0, 0, 0, 0
-        self._collisions = []
+        self._collisions, self._self_collisions = [], []
         for kind, floats, ints in self.segments:
             out = 0
+            if kind == kernel.SELF_COLLISION:
+                out = outputs
+                self._self_collisions.append((len(rows), out))
+                outputs += 3
             if kind == kernel.COLLISION:
                 ints[2] = pair_size
                 out = outputs
@@ -280,16 +301,26 @@ class Plan:
     def pullback(self, kinematics, f: np.ndarray, A: np.ndarray) -> None:
         """Add every leaf's pullback at the kinematics' state into ``f``, ``A`` (the flow's order)."""
         T = kinematics.joint_placements()
+        yielded = ()
         for run in self.runs:
-            if run[0] == "fused":
-                kernel.pullback_program(
-                    T, kinematics.Jt, kinematics.dJt, kinematics.q, kinematics.v, kinematics.supports,
-                    self.program, run[1], run[2], self.F, self.I, f, A, self.out, self.pairs,
-                )  # fmt: skip
-            else:
+            if run[0] == "leaf":
                 run[1].pullback(kinematics, Pullback(f, A))
+                continue
+            start, stop = run[1], run[2]
+            while start < stop:
+                at = kernel.pullback_program(
+                    T, kinematics.Jt, kinematics.dJt, kinematics.q, kinematics.v, kinematics.supports,
+                    self.program, start, stop, self.F, self.I, f, A, self.out, self.pairs,
+                )  # fmt: skip
+                if at < stop:  # a self-collision entry left a pair to coal: the leaf's own path, then on
+                    self.fused[at].pullback(kinematics, Pullback(f, A))
+                    yielded += (at,)
+                start = at + 1
         for e, o, start, size in self._collisions:
             self.fused[e].map.fused_result(self.out[o : o + 3], self.pairs[start : start + size])
+        for e, o in self._self_collisions:
+            if e not in yielded:
+                self.fused[e].map.fused_result(self.out[o : o + 3], kinematics)
         self.stamp, self.q, self.v = kinematics.stamp, kinematics.q, kinematics.v
 
 

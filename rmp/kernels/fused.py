@@ -18,13 +18,20 @@ the same bit for bit:
 - ``COLLISION`` (:class:`rmp.leaves.CollisionAvoidance` on primitives):
   :func:`~rmp.maps.sphere_distance.clearances` (without the task rows),
   :func:`~rmp.leaves.collision.barrier_policy`, :func:`~rmp.kernels.pullback.accumulate_spheres` (the map's
-  own ``pullback_into``).
+  own ``pullback_into``);
+- ``SELF_COLLISION`` (:class:`rmp.leaves.SelfCollisionAvoidance` on :class:`rmp.maps.CulledPairDistance`):
+  :func:`~rmp.maps.culled_distance.capsule_bounds`, :func:`~rmp.maps.culled_distance.narrow_terms`,
+  :func:`~rmp.leaves.collision.barrier_policy`, :func:`~rmp.kernels.pullback.accumulate`. A state where a
+  candidate pair is left to coal (touching or overlapping polytopes, another shape) *yields*: the program
+  stops before adding anything of that entry and returns its index, the caller runs the leaf's own pullback
+  and resumes the program after it, so the order of the sums stays the flow's.
 
 Layout. ``program[e] = (kind, float offset, int offset, output offset)`` into the flat parameter arrays
 ``F`` (float64) and ``I`` (int64); each entry's floats start with its weight. The per-kind layouts are
 written by :mod:`rmp.fused` (one function per kind) and read by the ``_run_*`` helpers below, field by field
 in the same order. A collision entry writes ``(min clearance, its flat pair index, task count)`` to
-``out[o:o + 3]`` and its pairs to ``pairs[I[io + 2]:]``.
+``out[o:o + 3]`` and its pairs to ``pairs[I[io + 2]:]``; a self-collision entry ``(smallest capsule bound,
+closest measured distance or nan, task count)`` to ``out[o:o + 3]``.
 
 Batches (:func:`batch_step`) run, per state, the joint placements, the WORLD joint Jacobian and its time
 derivative (:func:`rmp.kernels.points.chain_kinematics`, as in :class:`rmp.Kinematics`), the program and the
@@ -46,18 +53,25 @@ from rmp.leaves.joint_limits import limit_policy
 from rmp.leaves.orientation import axis_policy
 from rmp.leaves.target import target_policy
 from rmp.leaves.velocity_cap import cap_policy
+from rmp.maps.culled_distance import capsule_bounds, narrow_terms
 from rmp.maps.frame_axis import frame_axes
 from rmp.maps.joints import limit_state, selected_state
 from rmp.maps.sphere_distance import clearances
 
-TARGET, AXES, LIMITS, DAMPING, CSPACE, VELOCITY_CAP, COLLISION = range(7)
+TARGET, AXES, LIMITS, DAMPING, CSPACE, VELOCITY_CAP, COLLISION, SELF_COLLISION = range(8)
 #: the floats of one sphere obstacle row (:data:`rmp.geometry.distance.PARAMS`)
 ROW = 15
+#: :func:`batch_step`'s status of a state whose self-collision entry yields (after :mod:`rmp.kernels.solve`'s)
+YIELDED = 4
 
 
 @njit
 def pullback_program(T, Jt, dJt, q, v, supports, program, start, stop, F, I, f, A, out, pairs):  # noqa: E741
-    """Add the pullbacks of program entries ``start:stop`` into ``f`` (nv,) and ``A`` (nv, nv)."""
+    """Add the pullbacks of program entries ``start:stop`` into ``f`` (nv,) and ``A`` (nv, nv).
+
+    Returns ``stop``, or the index of a self-collision entry that yields (module docstring): the entries
+    before it are added, nothing of it.
+    """
     for e in range(start, stop):
         kind, fo, io, oo = program[e, 0], program[e, 1], program[e, 2], program[e, 3]
         if kind == TARGET:
@@ -68,8 +82,12 @@ def pullback_program(T, Jt, dJt, q, v, supports, program, start, stop, F, I, f, 
             _run_limits(q, v, F, I, fo, io, f, A)
         elif kind == COLLISION:
             _run_collision(T, Jt, dJt, v, supports, F, I, fo, io, oo, f, A, out, pairs)
+        elif kind == SELF_COLLISION:
+            if not _run_self_collision(T, Jt, dJt, v, supports, F, I, fo, io, oo, f, A, out):
+                return e
         else:
             _run_joint_space(kind, q, v, F, I, fo, io, f, A)
+    return stop
 
 
 @inline
@@ -154,11 +172,54 @@ def _run_collision(T, Jt, dJt, v, supports, F, I, fo, io, oo, f, A, out, pairs):
     accumulate_spheres(centers, mine[:, 0], normals, jdv, a, M, F[fo], f, A)
 
 
+@inline
+def _run_self_collision(T, Jt, dJt, v, supports, F, I, fo, io, oo, f, A, out):  # noqa: E741
+    """The self-collision entry; ``False`` when a candidate is left to coal (then nothing is added)."""
+    G, P, V, E, C = I[io], I[io + 1], I[io + 2], I[io + 3], I[io + 4]
+    i = io + 5
+    joints, first, second = I[i : i + G], I[i + G : i + G + P], I[i + G + P : i + G + 2 * P]
+    i += G + 2 * P
+    joint_a, joint_b = I[i : i + P], I[i + P : i + 2 * P]
+    i += 2 * P
+    hulls, table = I[i : i + 3 * G].reshape(G, 3), I[i + 3 * G : i + 3 * G + C * G].reshape(G, C)
+    i += 3 * G + C * G
+    neighbours, offsets = I[i : i + E], I[i + E : i + E + V + 1]
+    threshold, cutoff, p = F[fo + 1], F[fo + 2], F[fo + 3 : fo + 13]
+    r = fo + 13
+    ends, radii = F[r : r + 6 * G].reshape(G, 2, 3), F[r + 6 * G : r + 7 * G]
+    r += 7 * G
+    centres, vertices = F[r : r + 3 * G].reshape(G, 3), F[r + 3 * G : r + 3 * G + 3 * V].reshape(V, 3)
+    world, bounds, index = np.empty((G, 2, 3)), np.empty(P), np.zeros((3, P), dtype=np.int64)
+    count, smallest = capsule_bounds(
+        T, joints, ends, radii, first, second, threshold, world, bounds, index[0]
+    )
+    out[oo], out[oo + 1], out[oo + 2] = smallest, np.nan, 0.0
+    if count == 0:
+        return True
+    nv = Jt.shape[0]
+    distances, witnesses, terms = np.zeros(P), np.zeros((2, P, 3, 3)), np.zeros((3, P, 1))
+    J = np.zeros((P, 1, nv))
+    missing, tasks, closest = narrow_terms(
+        T, Jt, dJt, v, supports, count, joints, first, second, joint_a, joint_b, threshold, cutoff,
+        hulls, table, centres, vertices, neighbours, offsets, world, index, distances, witnesses, terms, J,
+    )  # fmt: skip
+    if missing:
+        return False
+    out[oo + 1], out[oo + 2] = closest, tasks
+    if tasks:
+        a, M = barrier_policy(
+            terms[0, :tasks], terms[1, :tasks], p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9]
+        )
+        accumulate(J[:tasks], terms[2, :tasks], a, M, F[fo], f, A)
+    return True
+
+
 @njit
 def batch_step(Q, V, chain, axes, local, supports, program, F, I, out, pairs, scale, ridge, max_norm, qdd):  # noqa: E741
     """Resolve the program at every state ``(Q[b], V[b])``: ``qdd[b]`` (B, nv), a status per state (B,).
 
-    The status is :mod:`rmp.kernels.solve`'s; ``qdd[b]`` is meaningful only where it is ``OK``. Each state's
+    The status is :mod:`rmp.kernels.solve`'s, or :data:`YIELDED` where a self-collision entry yields (the
+    caller steps that state on its own); ``qdd[b]`` is meaningful only where it is ``OK``. Each state's
     root RMP ``(f, A)`` goes to the returned ``(B, nv)`` and ``(B, nv, nv)`` arrays (the constrained resolver
     solves its QP from them where the free answer leaves the box).
     """
@@ -170,9 +231,13 @@ def batch_step(Q, V, chain, axes, local, supports, program, F, I, out, pairs, sc
     for b in range(B):
         q, v = Q[b], V[b]
         chain_kinematics(q, v, chain, axes, local, T, Jt, dJt)
-        pullback_program(
-            T, Jt, dJt, q, v, supports, program, 0, program.shape[0], F, I, fs[b], As[b], out, pairs
-        )
+        stop = program.shape[0]
+        if (
+            pullback_program(T, Jt, dJt, q, v, supports, program, 0, stop, F, I, fs[b], As[b], out, pairs)
+            < stop
+        ):
+            status[b] = YIELDED
+            continue
         x, status[b] = regularized_cholesky_solve(As[b], fs[b], scale, ridge, max_norm)
         qdd[b] = x
     return status, fs, As

@@ -8,7 +8,8 @@ capsule that holds every vertex of a convex hull holds the whole hull, and for t
 
 with ``|s_1 - s_2|`` the distance between the two segments (a signed bound: it holds for penetration depths
 too, since a penetration inside the capsules is at most their overlap). :func:`bounding_capsule` fits one per
-geometry, in the geometry's own frame:
+geometry, in the geometry's own frame, and :func:`capsule_bounds` gives the bounds of geometry pairs placed by
+their joints, compiled:
 
 - convex hulls and meshes (``coal.Convex``, ``coal.BVHModel*``): over their vertices, the axis taken from
   the principal directions of the vertices and the frame axes, whichever gives the smallest capsule; the
@@ -23,10 +24,13 @@ Every fit is verified on the points it was made from and grown by the shape's sw
 
 from __future__ import annotations
 
+import math
 import weakref
 
 import coal
 import numpy as np
+
+from rmp.kernels.jit import inline, njit
 
 MARGIN_M = 1e-9
 """Extra radius [m] of every bounding capsule (round-off of the fit)."""
@@ -128,3 +132,83 @@ def _fit(geometry) -> tuple[np.ndarray, np.ndarray, float]:
     a, b, r = best
     r = max(r, float(segment_point_distances(a, b, points).max()))  # the fit, verified
     return a, b, r + swept + MARGIN_M
+
+
+@njit
+def capsule_bounds(T, joints, ends, radii, first, second, threshold, world, bounds, candidates):
+    """Capsule lower bounds of every pair; write the pairs under ``threshold`` [m] into ``candidates``.
+
+    Args:
+        T: joint placements (njoints, 4, 4).
+        joints: parent joint of each geometry (G,).
+        ends: capsule segment ends in the parent joint's frame (G, 2, 3) [m].
+        radii: capsule radii (G,) [m].
+        first: geometry index of each pair's first member (P,).
+        second: geometry index of each pair's second member (P,).
+        threshold: pairs whose bound is below it are candidates [m].
+        world: buffer (G, 2, 3) for the segment ends in the world frame.
+        bounds: output (P,), the bound of each pair [m].
+        candidates: output (P,), the candidate pair indices in increasing order.
+
+    Returns:
+        ``(count, smallest bound)``: the number of candidates and the smallest bound over all pairs
+        (``inf`` without pairs).
+
+    """
+    for g in range(joints.shape[0]):
+        Tj = T[joints[g]]
+        for e in range(2):
+            for i in range(3):
+                world[g, e, i] = (
+                    Tj[i, 0] * ends[g, e, 0] + Tj[i, 1] * ends[g, e, 1] + Tj[i, 2] * ends[g, e, 2] + Tj[i, 3]
+                )
+    count, best = 0, np.inf
+    for k in range(first.shape[0]):
+        a, b = first[k], second[k]
+        bound = segment_distance(world[a, 0], world[a, 1], world[b, 0], world[b, 1]) - radii[a] - radii[b]
+        bounds[k] = bound
+        if bound < best:
+            best = bound
+        if bound < threshold:
+            candidates[count] = k
+            count += 1
+    return count, best
+
+
+@inline
+def segment_distance(p1, q1, p2, q2):
+    """Distance [m] between the segments ``[p1, q1]`` and ``[p2, q2]`` (closest points by clamped lines)."""
+    w0, w1, w2 = segment_gap(p1, q1, p2, q2)
+    return math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+
+
+@inline
+def segment_gap(p1, q1, p2, q2):
+    """``c_1 - c_2`` (3 floats) for the closest points ``c_1`` of ``[p1, q1]`` and ``c_2`` of ``[p2, q2]``."""
+    d10, d11, d12 = q1[0] - p1[0], q1[1] - p1[1], q1[2] - p1[2]
+    d20, d21, d22 = q2[0] - p2[0], q2[1] - p2[1], q2[2] - p2[2]
+    r0, r1, r2 = p1[0] - p2[0], p1[1] - p2[1], p1[2] - p2[2]
+    a = d10 * d10 + d11 * d11 + d12 * d12
+    e = d20 * d20 + d21 * d21 + d22 * d22
+    f = d20 * r0 + d21 * r1 + d22 * r2
+    if a <= 0.0 and e <= 0.0:
+        s = t = 0.0
+    elif a <= 0.0:
+        s, t = 0.0, min(max(f / e, 0.0), 1.0)
+    else:
+        c = d10 * r0 + d11 * r1 + d12 * r2
+        if e <= 0.0:
+            s, t = min(max(-c / a, 0.0), 1.0), 0.0
+        else:
+            b = d10 * d20 + d11 * d21 + d12 * d22
+            denom = a * e - b * b
+            s = min(max((b * f - c * e) / denom, 0.0), 1.0) if denom > 0.0 else 0.0
+            t = (b * s + f) / e
+            if t < 0.0:
+                s, t = min(max(-c / a, 0.0), 1.0), 0.0
+            elif t > 1.0:
+                s, t = min(max((b - c) / a, 0.0), 1.0), 1.0
+    w0 = r0 + d10 * s - d20 * t
+    w1 = r1 + d11 * s - d21 * t
+    w2 = r2 + d12 * s - d22 * t
+    return w0, w1, w2

@@ -34,10 +34,10 @@ import pinocchio as pin
 
 from rmp.errors import InvalidGain
 from rmp.kernels.gjk import FAR, SEPARATED, gjk_distance
-from rmp.kernels.jit import inline, njit
+from rmp.kernels.jit import njit
 from rmp.kinematics import Kinematics
 from rmp.maps.base import TaskState, empty_state
-from rmp.maps.capsule_bounds import bounding_capsule
+from rmp.maps.capsule_bounds import bounding_capsule, capsule_bounds, segment_gap
 from rmp.maps.coal_distance import pair_model, pair_terms_into, witness_state
 from rmp.maps.convex_hulls import pack
 
@@ -79,11 +79,12 @@ class CulledPairDistance:
         self.geometry_model = pair_model(geometry_model, pairs)
         self.pair_names = tuple(pairs)
         self.tolerance = float(tolerance)
-        self.pairs = np.zeros(0, dtype=int)
-        self.candidates = np.zeros(0, dtype=int)
-        self.witnesses = np.zeros((0, 3, 3))
-        self.min_bound = math.inf
+        self._pairs = np.zeros(0, dtype=int)
+        self._candidates = np.zeros(0, dtype=int)
+        self._task_witnesses = np.zeros((0, 3, 3))
+        self._min_bound = math.inf
         self._min, self._exact = math.inf, True
+        self._fused: np.ndarray | None = None  # a compiled step's result, read when first needed
 
     def bind(self, kinematics: Kinematics) -> None:
         """Fit the bounding capsules and pack the polytopes in the parent joints' frames; create the data."""
@@ -140,12 +141,13 @@ class CulledPairDistance:
         if not len(self._first):
             return self._empty
         self._q[:] = kinematics.q
+        self._fused = None
         T = kinematics.joint_placements()
-        count, self.min_bound = capsule_bounds(T, *self._broad)
-        self.candidates = self._index[0, :count]
+        count, self._min_bound = capsule_bounds(T, *self._broad)
+        self._candidates = self._index[0, :count]
         if count == 0:  # the common case: one compiled call, no pair near
-            self.pairs, self.witnesses = self.candidates, self._witnesses[1, :0]
-            self._min, self._exact = self.min_bound, False
+            self._pairs, self._task_witnesses = self._candidates, self._witnesses[1, :0]
+            self._min, self._exact = self._min_bound, False
             return self._empty
         missing, A, closest = narrow_terms(
             T, kinematics.Jt, kinematics.dJt, kinematics.v, kinematics.supports, count, *self._narrow
@@ -154,7 +156,7 @@ class CulledPairDistance:
             return self._with_coal(kinematics, count)
         # exact when the closest measured pair is nearer than every bound left unmeasured
         self._min, self._exact = closest, closest < self.cutoff + BROAD_MARGIN_M
-        self.pairs, self.witnesses = self._index[2, :A], self._witnesses[1, :A]
+        self._pairs, self._task_witnesses = self._index[2, :A], self._witnesses[1, :A]
         if A == 0:
             return self._empty
         terms = self._terms
@@ -165,7 +167,7 @@ class CulledPairDistance:
         pin.updateGeometryPlacements(
             kinematics.model, kinematics.data, self.geometry_model, self.geometry_data
         )
-        results, candidates = self.geometry_data.distanceResults, self.candidates
+        results, candidates = self.geometry_data.distanceResults, self._candidates
         distances, witnesses = self._distances[:count], self._witnesses[0, :count]
         for i in np.flatnonzero(self._index[1, :count]).tolist():
             k = int(candidates[i])
@@ -177,16 +179,71 @@ class CulledPairDistance:
         closest = float(distances.min())
         self._min, self._exact = closest, closest < self.cutoff + BROAD_MARGIN_M
         inside = distances < self.cutoff
-        self.pairs, self.witnesses = candidates[inside], witnesses[inside]
-        if not len(self.pairs):
+        self._pairs, self._task_witnesses = candidates[inside], witnesses[inside]
+        if not len(self._pairs):
             return self._empty
         return witness_state(
-            kinematics, self.witnesses, self.pairs, distances[inside], self._joint_a, self._joint_b
+            kinematics, self._task_witnesses, self._pairs, distances[inside], self._joint_a, self._joint_b
         )
+
+    def fused_result(self, out: np.ndarray, kinematics: Kinematics) -> None:
+        """Take the result of a compiled flow step (:mod:`rmp.kernels.fused`, ``SELF_COLLISION``).
+
+        ``out`` is ``(smallest capsule bound, closest measured distance or nan, task count)``, read when
+        :attr:`min_bound` or :attr:`min_distance` is; :attr:`pairs`, :attr:`witnesses` and
+        :attr:`candidates`, which the compiled step does not keep, are recomputed at its state when read.
+        """
+        self._q[:] = kinematics.q
+        self._fused, self._fused_at = out, (kinematics, kinematics.stamp)
+
+    def _recompute(self) -> None:
+        """:meth:`compute` at the state of the compiled step whose result is pending."""
+        kinematics, stamp = self._fused_at
+        if kinematics.stamp != stamp:  # the kinematics moved on: back to the step's configuration
+            kinematics.compute(self._q.copy(), np.zeros(self._nv))
+        self.compute(kinematics)
+
+    @property
+    def pairs(self) -> np.ndarray:
+        """Indices (into ``pair_names``) of the tasks of the last computed state."""
+        if self._fused is not None:
+            self._recompute()
+        return self._pairs
+
+    @property
+    def witnesses(self) -> np.ndarray:
+        """Rows ``w_a, w_b, n`` (A, 3, 3) of the tasks of the last computed state (world frame) [m]."""
+        if self._fused is not None:
+            self._recompute()
+        return self._task_witnesses
+
+    @property
+    def candidates(self) -> np.ndarray:
+        """Indices of the pairs measured (not ruled out by their capsule bound) at the last computed state."""
+        if self._fused is not None:
+            self._recompute()
+        return self._candidates
+
+    def _take_fused(self) -> None:
+        out, self._fused = self._fused, None
+        self._min_bound, closest = float(out[0]), float(out[1])
+        if math.isnan(closest):  # no candidate: as compute's common case
+            self._min, self._exact = self._min_bound, False
+        else:
+            self._min, self._exact = closest, closest < self.cutoff + BROAD_MARGIN_M
+
+    @property
+    def min_bound(self) -> float:
+        """Smallest capsule bound [m] over all pairs at the last computed state (``inf`` before the first)."""
+        if self._fused is not None:
+            self._take_fused()
+        return self._min_bound
 
     @property
     def min_distance(self) -> float:
         """Smallest distance [m] over all pairs at the last computed state (``inf`` before the first)."""
+        if self._fused is not None:
+            self._take_fused()
         if not self._exact:
             pin.updateGeometryPlacements(
                 self._model, self._pin_data, self.geometry_model, self._check_data, self._q
@@ -264,83 +321,3 @@ def narrow_terms(
         terms[0], terms[1], J, terms[2],
     )  # fmt: skip
     return 0, A, closest
-
-
-@njit
-def capsule_bounds(T, joints, ends, radii, first, second, threshold, world, bounds, candidates):
-    """Capsule lower bounds of every pair; write the pairs under ``threshold`` [m] into ``candidates``.
-
-    Args:
-        T: joint placements (njoints, 4, 4).
-        joints: parent joint of each geometry (G,).
-        ends: capsule segment ends in the parent joint's frame (G, 2, 3) [m].
-        radii: capsule radii (G,) [m].
-        first: geometry index of each pair's first member (P,).
-        second: geometry index of each pair's second member (P,).
-        threshold: pairs whose bound is below it are candidates [m].
-        world: buffer (G, 2, 3) for the segment ends in the world frame.
-        bounds: output (P,), the bound of each pair [m].
-        candidates: output (P,), the candidate pair indices in increasing order.
-
-    Returns:
-        ``(count, smallest bound)``: the number of candidates and the smallest bound over all pairs
-        (``inf`` without pairs).
-
-    """
-    for g in range(joints.shape[0]):
-        Tj = T[joints[g]]
-        for e in range(2):
-            for i in range(3):
-                world[g, e, i] = (
-                    Tj[i, 0] * ends[g, e, 0] + Tj[i, 1] * ends[g, e, 1] + Tj[i, 2] * ends[g, e, 2] + Tj[i, 3]
-                )
-    count, best = 0, np.inf
-    for k in range(first.shape[0]):
-        a, b = first[k], second[k]
-        bound = segment_distance(world[a, 0], world[a, 1], world[b, 0], world[b, 1]) - radii[a] - radii[b]
-        bounds[k] = bound
-        if bound < best:
-            best = bound
-        if bound < threshold:
-            candidates[count] = k
-            count += 1
-    return count, best
-
-
-@inline
-def segment_distance(p1, q1, p2, q2):
-    """Distance [m] between the segments ``[p1, q1]`` and ``[p2, q2]`` (closest points by clamped lines)."""
-    w0, w1, w2 = segment_gap(p1, q1, p2, q2)
-    return math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
-
-
-@inline
-def segment_gap(p1, q1, p2, q2):
-    """``c_1 - c_2`` (3 floats) for the closest points ``c_1`` of ``[p1, q1]`` and ``c_2`` of ``[p2, q2]``."""
-    d10, d11, d12 = q1[0] - p1[0], q1[1] - p1[1], q1[2] - p1[2]
-    d20, d21, d22 = q2[0] - p2[0], q2[1] - p2[1], q2[2] - p2[2]
-    r0, r1, r2 = p1[0] - p2[0], p1[1] - p2[1], p1[2] - p2[2]
-    a = d10 * d10 + d11 * d11 + d12 * d12
-    e = d20 * d20 + d21 * d21 + d22 * d22
-    f = d20 * r0 + d21 * r1 + d22 * r2
-    if a <= 0.0 and e <= 0.0:
-        s = t = 0.0
-    elif a <= 0.0:
-        s, t = 0.0, min(max(f / e, 0.0), 1.0)
-    else:
-        c = d10 * r0 + d11 * r1 + d12 * r2
-        if e <= 0.0:
-            s, t = min(max(-c / a, 0.0), 1.0), 0.0
-        else:
-            b = d10 * d20 + d11 * d21 + d12 * d22
-            denom = a * e - b * b
-            s = min(max((b * f - c * e) / denom, 0.0), 1.0) if denom > 0.0 else 0.0
-            t = (b * s + f) / e
-            if t < 0.0:
-                s, t = min(max(-c / a, 0.0), 1.0), 0.0
-            elif t > 1.0:
-                s, t = min(max((b - c) / a, 0.0), 1.0), 1.0
-    w0 = r0 + d10 * s - d20 * t
-    w1 = r1 + d11 * s - d21 * t
-    w2 = r2 + d12 * s - d22 * t
-    return w0, w1, w2
