@@ -9,8 +9,8 @@ measures a link pair, to coal's round-off: its GJK/EPA start from its previous c
 
 What batches: every leaf of :data:`rmp.fused.FUSED` (``Target`` on a frame, ``OrientationTarget``,
 ``JointLimits``, ``Damping``, ``CSpaceTarget``, ``JointVelocityCap``, ``CollisionAvoidance`` on primitive
-obstacles, ``SelfCollisionAvoidance`` on its culled map: a state where two link polytopes touch or overlap,
-or two links of other shapes are near, is stepped on its own, through coal), the ``Deterministic`` and
+obstacles, ``SelfCollisionAvoidance`` on its culled map: a state where two link polytopes touch, or two
+links of other shapes are near, is stepped on its own, through coal), the ``Deterministic`` and
 ``Constrained`` resolvers (the constrained one solves the box QP, state by state, where the free answer
 leaves the box), robots whose joints are all 1-DoF revolute or prismatic. Anything else raises
 :class:`rmp.errors.BatchError` naming it and listing what batches.

@@ -22,7 +22,7 @@ the same bit for bit:
 - ``SELF_COLLISION`` (:class:`rmp.leaves.SelfCollisionAvoidance` on :class:`rmp.maps.CulledPairDistance`):
   :func:`~rmp.maps.culled_distance.capsule_bounds`, :func:`~rmp.maps.culled_distance.narrow_terms`,
   :func:`~rmp.leaves.collision.barrier_policy`, :func:`~rmp.kernels.pullback.accumulate`. A state where a
-  candidate pair is left to coal (touching or overlapping polytopes, another shape) *yields*: the program
+  candidate pair is left to coal (touching polytopes, another shape) *yields*: the program
   stops before adding anything of that entry and returns its index, the caller runs the leaf's own pullback
   and resumes the program after it, so the order of the sums stays the flow's.
 

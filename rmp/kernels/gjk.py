@@ -32,9 +32,10 @@ is the highest there), started from the higher of the previous support vertex of
 vertex a cube map of directions (:func:`cube_cell`, filled when the polytopes are packed) holds for the
 direction: a step or two from the answer.
 
-When the polytopes touch or overlap (``|v| <= contact`` [m], or the origin inside a tetrahedron) the
-distance is not computed here: :func:`gjk_distance` returns :data:`CONTACT` and the caller computes the
-signed distance otherwise (a penetration depth needs EPA).
+When the polytopes touch or overlap the distance is not computed here: with the origin inside a tetrahedron
+of ``W`` :func:`gjk_distance` returns :data:`INSIDE` and leaves the tetrahedron in its scratch arrays, the
+start of EPA (:func:`rmp.kernels.epa.epa_penetration`); with ``|v| <= contact`` [m] (touching, or an
+overlap GJK could not enclose) :data:`CONTACT`, and the caller computes the signed distance otherwise.
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ import numpy as np
 from rmp.kernels.jit import inline, njit
 
 #: :func:`gjk_distance`'s outcomes
-SEPARATED, CONTACT, NOT_CONVERGED, FAR = 0, 1, 2, 3
+SEPARATED, CONTACT, NOT_CONVERGED, FAR, INSIDE = 0, 1, 2, 3, 4
 #: iterations before :data:`NOT_CONVERGED` (a few to a dozen are usual)
 MAX_ITERATIONS = 128
 
@@ -257,7 +258,9 @@ def gjk_distance(
     Returns:
         ``(status, distance [m], iterations)``: :data:`SEPARATED` with the distance and ``out`` written;
         :data:`FAR` with a lower bound of the distance above ``far`` (``out`` not written); else
-        :data:`CONTACT` (touching or overlapping) or :data:`NOT_CONVERGED`, distance ``nan``.
+        :data:`INSIDE` (overlapping: ``work[:4]`` and ``index`` hold the tetrahedron around the origin,
+        columns 0:3 its points, 3:6 and 6:9 their points of ``A`` and ``B``), :data:`CONTACT` (touching)
+        or :data:`NOT_CONVERGED`, distance ``nan``.
 
     """
     W, Wa, Wb, lam = work[:, 0:3], work[:, 3:6], work[:, 6:9], work[:, 9]
@@ -295,7 +298,7 @@ def gjk_distance(
         else:
             vv = _tetrahedron(W, lam)
             if vv < 0.0:
-                return CONTACT, np.nan, iteration
+                return INSIDE, np.nan, iteration
         m = 0  # keep the vertices of positive weight
         for i in range(n):
             if lam[i] > 0.0:

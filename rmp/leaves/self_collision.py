@@ -13,8 +13,8 @@ class SelfCollisionAvoidance(DistancePolicy):
 
     Task map: the distances between the convex hulls of the link pairs left after the SRDF's disabled pairs,
     ``J = n^T (J_{w_b} - J_{w_a})`` (:class:`rmp.maps.CulledPairDistance`: a compiled broad phase of bounding
-    capsules, then, in the same compiled call, GJK on the hull and box pairs it cannot rule out and their task
-    terms; coal for touching pairs and other shapes. The tasks are those of
+    capsules, then, in the same compiled call, GJK (EPA where they overlap) on the hull and box pairs it
+    cannot rule out and their task terms; coal for touching pairs and other shapes. The tasks are those of
     :class:`rmp.maps.GeometryPairDistance`, which runs coal on every pair every step); policy: the same 1-D
     collision policy as :class:`rmp.leaves.CollisionAvoidance` (see
     :class:`~rmp.leaves.collision.DistancePolicy`), with a shorter default radius because neighbouring links

@@ -13,9 +13,11 @@ link pairs, with the same Jacobian and curvature), at a fraction of the cost, in
    that is skipped is farther than the cutoff, so it would not have been a task;
 2. narrow phase (:func:`narrow_terms`): on candidate pairs of polytopes (convex hulls and boxes,
    :mod:`rmp.maps.convex_hulls`) the distance, witness points and normal come from a compiled GJK
-   (:mod:`rmp.kernels.gjk`, converged to a duality gap of :data:`GJK_TOLERANCE_M`); pairs of other shapes,
-   and polytopes that touch or overlap (within :data:`CONTACT_M`: the penetration depth needs EPA), go to
-   coal (``pin.computeDistance``) as in :class:`~rmp.maps.GeometryPairDistance`;
+   (:mod:`rmp.kernels.gjk`, converged to a duality gap of :data:`GJK_TOLERANCE_M`), and on overlapping
+   polytopes the signed distance ``-depth`` from a compiled EPA (:mod:`rmp.kernels.epa`, to
+   :data:`EPA_TOLERANCE_M`); pairs of other shapes, polytopes that touch (within :data:`CONTACT_M` without
+   an overlap GJK could enclose) and the rare overlap EPA gives up on go to coal (``pin.computeDistance``)
+   as in :class:`~rmp.maps.GeometryPairDistance`;
 3. the task terms of the pairs within the cutoff (:func:`rmp.maps.coal_distance.pair_terms`).
 
 The tasks are those of :class:`~rmp.maps.GeometryPairDistance` with the same cutoff; the distances agree
@@ -33,7 +35,8 @@ import numpy as np
 import pinocchio as pin
 
 from rmp.errors import InvalidGain
-from rmp.kernels.gjk import FAR, SEPARATED, gjk_distance
+from rmp.kernels.epa import CONVERGED, epa_penetration
+from rmp.kernels.gjk import FAR, INSIDE, SEPARATED, gjk_distance
 from rmp.kernels.jit import njit
 from rmp.kinematics import Kinematics
 from rmp.maps.base import TaskState, empty_state
@@ -46,7 +49,9 @@ BROAD_MARGIN_M = 1e-6
 GJK_TOLERANCE_M = 1e-10
 """Duality gap [m] at which the compiled GJK stops (its distance is within it of the exact one)."""
 CONTACT_M = 1e-6
-"""Polytopes closer than this [m] (touching or overlapping) are measured by coal (signed distance)."""
+"""Polytopes closer than this [m] that GJK cannot enclose the origin of (touching) are measured by coal."""
+EPA_TOLERANCE_M = 1e-9
+"""Gap [m] at which the compiled EPA's depth of overlapping polytopes is final (as coal's tolerance)."""
 
 
 class CulledPairDistance:
@@ -56,8 +61,9 @@ class CulledPairDistance:
     Jdot_{w_a} q_dot)`` as in :class:`rmp.maps.GeometryPairDistance` (``w_a, w_b`` the witness points,
     ``n`` the unit normal from ``a`` to ``b``; the rotation of ``n`` and the sliding of the witness points are
     neglected). Only pairs closer than ``cutoff`` [m] become tasks; only the pairs whose capsule bound
-    (module docstring) does not already put them beyond the cutoff are measured: by the compiled GJK on
-    polytopes, by coal (GJK/EPA to ``tolerance`` [m]) on other shapes and on touching or overlapping pairs.
+    (module docstring) does not already put them beyond the cutoff are measured: by the compiled GJK (and
+    EPA where they overlap) on polytopes, by coal (GJK/EPA to ``tolerance`` [m]) on other shapes and on
+    touching pairs.
 
     After :meth:`compute`, ``pairs`` holds the indices of the tasks (into ``pair_names``), ``witnesses``
     their rows ``w_a, w_b, n`` (A, 3, 3), ``candidates`` the pairs measured, ``bounds`` the capsule bound of
@@ -301,6 +307,12 @@ def narrow_terms(
                 vertices, neighbours, offsets, hulls, table, a, Ta, b, Tb, d0, CONTACT_M, threshold,
                 GJK_TOLERANCE_M, witnesses[0, i], work, pair,
             )  # fmt: skip
+            if status == INSIDE:  # overlapping: the penetration depth by EPA from GJK's tetrahedron
+                status, d, _ = epa_penetration(
+                    vertices, neighbours, offsets, hulls, table, a, Ta, b, Tb, work, pair, EPA_TOLERANCE_M,
+                    witnesses[0, i],
+                )  # fmt: skip
+                status = SEPARATED if status == CONVERGED else INSIDE
             if status == SEPARATED or status == FAR:  # FAR: a lower bound beyond the threshold, no task
                 distances[i] = d
                 fallback[i] = 0

@@ -118,10 +118,11 @@ def test_same_tasks_as_coal_on_every_pair(every_robot):
 @pytest.mark.parametrize("which", ["panda", "ur5_path_robot"])
 def test_compiled_narrow_phase_near_self_contact(which, request):
     """Seeded states with pairs within the cutoff, one map stepped through them: coal's tasks every step;
-    the polytope pairs measured by the compiled GJK, touching ones by coal."""
+    the polytope pairs measured by the compiled GJK, overlapping ones by the compiled EPA; no separated
+    polytope pair goes to coal."""
     robot = request.getfixturevalue(which)
     kin, culled, reference = _maps(robot)
-    compiled = contacts = 0
+    compiled = overlaps = 0
     for q, v in _states(robot, 150, seed=7):
         kin.compute(q, v)
         got, want = culled.compute(kin), reference.compute(kin)
@@ -132,14 +133,15 @@ def test_compiled_narrow_phase_near_self_contact(which, request):
         polytopes &= culled.hulls.count[culled._second[culled.candidates]] > 0
         results = reference.geometry_data.distanceResults
         distances = np.array([results[k].min_distance for k in culled.candidates.tolist()])
-        assert np.all(left[polytopes] == (distances[polytopes] <= 1e-6))  # only contacts go to coal
+        assert not np.any(left[polytopes & (distances > 1e-6)])  # separated polytopes: compiled GJK
         compiled += int(np.sum(polytopes & ~left & (distances < CUTOFF)))
-        contacts += int(np.sum(left))
-    assert compiled > 20 and contacts > 0
+        overlaps += int(np.sum(polytopes & ~left & (distances < -1e-6)))
+    assert compiled > 20 and overlaps > 0
 
 
-def test_overlapping_pair_falls_back_to_coal(panda):
-    """Two links pushed into each other: left to coal, so coal's penetration depth (negative) and terms."""
+def test_overlapping_pair_is_measured_by_epa(panda):
+    """Two links pushed into each other: the compiled EPA's penetration depth (negative), coal's to 1e-9 m,
+    with coal's normal and terms."""
     kin, culled, reference = _maps(panda)
     for q, v in _states(panda, 300, seed=8):
         kin.compute(q, v)
@@ -150,9 +152,11 @@ def test_overlapping_pair_falls_back_to_coal(panda):
         pytest.fail("no random state with overlapping links")
     inside = want.x[:, 0] < 0.0
     left = culled._index[1, : len(culled.candidates)]
-    assert np.all(left[np.isin(culled.candidates, culled.pairs[inside])])
-    np.testing.assert_allclose(got.x[inside], want.x[inside], rtol=0, atol=1e-12)
-    np.testing.assert_allclose(got.J[inside], want.J[inside], rtol=0, atol=1e-12)
+    assert not np.any(left[np.isin(culled.candidates, culled.pairs[inside])])
+    np.testing.assert_allclose(got.x[inside], want.x[inside], rtol=0, atol=1e-9)
+    theirs = reference.geometry_data.distanceResults
+    normals = np.array([theirs[k].normal for k in reference.pairs[inside].tolist()])
+    np.testing.assert_allclose(culled.witnesses[inside, 2], normals, atol=1e-6)
     _agree(culled, got, reference, want)
 
 

@@ -1,13 +1,16 @@
 """The self-collision leaf inside the compiled program (rmp.fused): the same root RMP as its own pullback.
 
-States where a candidate pair goes to coal (touching or overlapping links) yield to the leaf's own path.
+Overlapping link hulls are measured in the program (EPA). States where a candidate pair goes to coal (a link
+that is not a polytope, here a capsule put in place of a hull; touching hulls) yield to the leaf's own path.
 coal warm-starts its GJK/EPA from its previous calls, so on those states even two calls of the leaf's own
 pullback differ in the last bits: there the comparison is to round-off, elsewhere bit for bit.
 """
 
 from __future__ import annotations
 
+import coal
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import rmp
@@ -23,13 +26,27 @@ def ur5_by_path():
     return load_quietly(ur5_urdf(), ee_frame="tool0", package_dirs=[share_dir()])
 
 
-def _flow(robot, resolver=None):
-    flow = rmp.Flow(robot, resolver=resolver or rmp.Deterministic())
+RADIUS = 0.08
+#: per arm, the link whose hull a capsule replaces (one in many pairs)
+CAPSULE_LINK = {"panda": "panda_link5_0", "ur5": "wrist_1_link_0"}
+
+
+def _flow(robot, task_map=None):
+    flow = rmp.Flow(robot, resolver=rmp.Deterministic())
     flow.add(rmp.leaves.Target(robot.ee_frame, [0.4, 0.1, 0.4]))
-    flow.add(rmp.leaves.SelfCollisionAvoidance(metric_modulation_radius=0.08))
+    flow.add(rmp.leaves.SelfCollisionAvoidance(metric_modulation_radius=RADIUS, task_map=task_map))
     flow.add(rmp.leaves.JointLimits())
     flow.add(rmp.leaves.Damping())
     return flow
+
+
+def _with_capsule(robot):
+    """The culled map on the robot's hulls with one link's hull replaced by a capsule (coal measures it)."""
+    model = pin.GeometryModel()
+    for g in robot.collision_model.geometryObjects:
+        shape = coal.Capsule(0.03, 0.1) if g.name == CAPSULE_LINK[robot.name] else g.geometry
+        model.addGeometryObject(pin.GeometryObject(g.name, g.parentJoint, g.placement, shape))
+    return rmp.maps.CulledPairDistance(model, robot.self_collision_pairs, cutoff=RADIUS)
 
 
 def _general(flow, q, v):
@@ -62,14 +79,8 @@ def _near_states(robot, flow, count, seed):
     return np.array(Q), np.array(V), np.array(yields)
 
 
-@pytest.mark.parametrize("arm", ["panda", "ur5_by_path"])
-def test_the_program_equals_the_leafs_own_pullback(request, arm):
-    robot = request.getfixturevalue(arm)
-    flow = _flow(robot)
+def _assert_program_equals_own(flow, Q, V, yields):
     leaf = flow.leaves[1]
-    assert fusible(leaf) and flow.plan().complete
-    Q, V, yields = _near_states(robot, flow, 40, 1)
-    assert 5 <= (~yields).sum() and yields.sum() >= 1  # both paths are exercised
     for q, v, yielded in zip(Q, V, yields, strict=True):
         fused = flow.pullback(q, v)
         distance, bound, x = leaf.map.min_distance, leaf.map.min_bound, leaf.last.task.x.copy()
@@ -86,6 +97,31 @@ def test_the_program_equals_the_leafs_own_pullback(request, arm):
         np.testing.assert_array_equal(x, leaf.last.task.x)
 
 
+@pytest.mark.parametrize("arm", ["panda", "ur5_by_path"])
+def test_the_program_equals_the_leafs_own_pullback_overlaps_included(request, arm):
+    robot = request.getfixturevalue(arm)
+    flow = _flow(robot)
+    assert fusible(flow.leaves[1]) and flow.plan().complete
+    Q, V, yields = _near_states(robot, flow, 30, 1)
+    assert not yields.any()  # every pair is a hull or a box: GJK or EPA in the program
+    overlaps = 0
+    for q, v in zip(Q, V, strict=True):
+        flow.pullback(q, v)
+        overlaps += flow.leaves[1].map.min_distance < 0.0
+    assert overlaps >= 3
+    _assert_program_equals_own(flow, Q, V, yields)
+
+
+@pytest.mark.parametrize("arm", ["panda", "ur5_by_path"])
+def test_a_pair_for_coal_yields_to_the_leafs_own_path(request, arm):
+    robot = request.getfixturevalue(arm)
+    flow = _flow(robot, _with_capsule(robot))
+    assert fusible(flow.leaves[1]) and flow.plan().complete
+    Q, V, yields = _near_states(robot, flow, 30, 1)
+    assert 2 <= yields.sum() <= len(yields) - 2  # both paths are exercised
+    _assert_program_equals_own(flow, Q, V, yields)
+
+
 def test_far_from_contact_the_map_reports_the_bound_and_the_exact_distance(panda):
     flow = _flow(panda)
     leaf = flow.leaves[1]
@@ -97,7 +133,7 @@ def test_far_from_contact_the_map_reports_the_bound_and_the_exact_distance(panda
     kinematics.compute(panda.home, np.zeros(panda.nv))
     reference.bind(kinematics)
     reference.compute(kinematics)
-    assert 0.08 < bound <= distance
+    assert RADIUS < bound <= distance
     assert distance == pytest.approx(reference.min_distance, abs=1e-9)
 
 
@@ -117,7 +153,7 @@ def test_an_edited_gain_reaches_the_program(panda):
 @pytest.mark.parametrize("arm", ["panda", "ur5_by_path"])
 def test_batches_equal_single_steps_and_leave_the_flow_as_it_was(request, arm):
     robot = request.getfixturevalue(arm)
-    flow = _flow(robot)
+    flow = _flow(robot, _with_capsule(robot))
     Q, V, yields = _near_states(robot, flow, 24, 3)
     assert yields.any() and not yields.all()
     qdd = flow.step(robot.home, np.zeros(robot.nv))

@@ -13,6 +13,7 @@ from scipy.spatial.transform import Rotation
 from rmp.kernels.gjk import (
     CONTACT,
     FAR,
+    INSIDE,
     SEPARATED,
     cube_cell,
     cube_directions,
@@ -83,7 +84,8 @@ def _check_witnesses(h, Ta, Tb, d, out):
 )
 def test_distances_are_coals_on_random_hulls(seed, count_a, count_b, gap):
     """Random hulls, random placements: SEPARATED with coal's distance (1e-8 m) and valid witnesses, or
-    CONTACT where coal finds them touching; the scanned support gives the same distance."""
+    INSIDE or CONTACT where coal finds them touching or overlapping; the scanned support gives the same
+    distance."""
     rng = np.random.default_rng(seed)
     a, _ = _hull(rng, count_a, rng.uniform(0.01, 0.1, 3))
     b, _ = _hull(rng, count_b, rng.uniform(0.01, 0.1, 3))
@@ -97,7 +99,7 @@ def test_distances_are_coals_on_random_hulls(seed, count_a, count_b, gap):
         status_scan, d_scan, _, _ = _gjk(h, Ta, Tb, climb=False)
         assert status_scan == SEPARATED and d_scan == pytest.approx(d, abs=1e-12)
     else:
-        assert status == CONTACT and want <= 1e-6 + 1e-9
+        assert status in (INSIDE, CONTACT) and want <= 1e-6 + 1e-9
 
 
 def test_boxes_and_hulls_on_parallel_faces():
@@ -120,8 +122,9 @@ def test_boxes_and_hulls_on_parallel_faces():
             assert d == pytest.approx(_coal(a, Ta, hull, Tb), abs=1e-8)
 
 
-def test_overlapping_hulls_are_contacts():
-    """A hull against a copy of itself shifted by less than its size: CONTACT (left to coal), no distance."""
+def test_overlapping_hulls_are_inside():
+    """A hull against a copy of itself shifted by less than its size: INSIDE (for EPA), no distance; on the
+    copy itself the simplex meets the origin first: CONTACT (the caller measures it otherwise)."""
     rng = np.random.default_rng(4)
     hull, _ = _hull(rng, 80, np.array([0.05, 0.04, 0.03]))
     h = _packed(hull, hull)
@@ -129,7 +132,7 @@ def test_overlapping_hulls_are_contacts():
         Ta, Tb = np.eye(4), np.eye(4)
         Tb[:3, 3] = [shift, 0.0, 0.0]
         status, d, _, _ = _gjk(h, Ta, Tb)
-        assert status == CONTACT and np.isnan(d)
+        assert status == (CONTACT if shift == 0.0 else INSIDE) and np.isnan(d)
         assert _coal(hull, Ta, hull, Tb) < 0.0
 
 
