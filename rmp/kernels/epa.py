@@ -34,7 +34,7 @@ from rmp.kernels.jit import njit
 #: :func:`epa_penetration`'s outcomes
 CONVERGED, FAILED = 0, 1
 #: capacities of the expanding polytope
-MAX_POINTS, MAX_FACES = 128, 512
+MAX_POINTS, MAX_FACES = 64, 256
 
 
 @njit
@@ -80,7 +80,7 @@ def epa_penetration(vertices, neighbours, offsets, hulls, table, ga, Ta, gb, Tb,
     P, PA, PB = np.empty((MAX_POINTS, 3)), np.empty((MAX_POINTS, 3)), np.empty((MAX_POINTS, 3))
     faces = np.empty((MAX_FACES, 3), dtype=np.int64)
     normals, dist = np.empty((MAX_FACES, 3)), np.empty(MAX_FACES)
-    alive = np.zeros(MAX_FACES, dtype=np.bool_)
+    alive = np.empty(MAX_FACES, dtype=np.bool_)  # set as each face is made; read below n_faces only
     edges = np.empty((3 * MAX_FACES, 2), dtype=np.int64)
     for i in range(4):
         for r in range(3):
