@@ -70,11 +70,19 @@ def regularized_solve(
     qdd, status = regularized_cholesky_solve(M, f, float(metric_scale), float(ridge), float(max_norm))
     if status == solve.OK:
         return qdd
+    raise solve_error(status, ridge)
+
+
+def solve_error(status: int, ridge: float, where: str = "") -> NonFiniteError | SingularError:
+    """The error of a failed :func:`rmp.kernels.solve.regularized_cholesky_solve` status.
+
+    ``where`` is a prefix naming the state, e.g. ``"state 3: "``.
+    """
     if status == solve.NOT_FINITE:
-        raise NonFiniteError("the pulled-back metric or force is not finite")
+        return NonFiniteError(f"{where}the pulled-back metric or force is not finite")
     if status == solve.NOT_POSITIVE:
-        raise SingularError(
-            f"the metric is not positive definite after a ridge of {ridge:g}; "
+        return SingularError(
+            f"{where}the metric is not positive definite after a ridge of {ridge:g}; "
             "add a Damping leaf or raise the ridge"
         )
-    raise NonFiniteError("the resolved acceleration is not finite")
+    return NonFiniteError(f"{where}the resolved acceleration is not finite")

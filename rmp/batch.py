@@ -27,7 +27,8 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from rmp.errors import BatchError, InvalidGain, NonFiniteError, ShapeError, SingularError
+from rmp.algebra import solve_error
+from rmp.errors import BatchError, InvalidGain, NonFiniteError, ShapeError
 from rmp.fused import fusible_kinds
 from rmp.kernels import fused as kernel
 from rmp.kernels import solve
@@ -199,11 +200,4 @@ def _tiled(resolver: Constrained, B: int):
 
 def _raise(status: int, row: int, ridge: float):
     """The error :func:`rmp.algebra.regularized_solve` raises for ``status``, with the state's row."""
-    if status == solve.NOT_FINITE:
-        raise NonFiniteError(f"state {row}: the pulled-back metric or force is not finite")
-    if status == solve.NOT_POSITIVE:
-        raise SingularError(
-            f"state {row}: the metric is not positive definite after a ridge of {ridge:g}; "
-            "add a Damping leaf or raise the ridge"
-        )
-    raise NonFiniteError(f"state {row}: the resolved acceleration is not finite")
+    raise solve_error(status, ridge, f"state {row}: ")

@@ -126,7 +126,13 @@ class Flow:
             rmp.errors.SingularError: if the root metric cannot be inverted.
 
         """
-        qdd = self.resolver.resolve(self.pullback(q, v))
+        qdd = None
+        if type(self.resolver) is Deterministic and self.kinematics.chain is not None:
+            plan = self.plan()
+            if plan.complete:  # every leaf built in: the whole step in one compiled call
+                qdd = plan.step(self.kinematics, q, v, self.resolver)
+        if qdd is None:
+            qdd = self.resolver.resolve(self.pullback(q, v))
         if not math.isfinite(float(qdd @ qdd)):
             raise NonFiniteError(f"resolver {self.resolver!r} returned a non-finite acceleration")
         self.last_qdd = qdd

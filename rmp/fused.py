@@ -15,9 +15,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from rmp.algebra import Pullback
+from rmp.algebra import Pullback, solve_error
 from rmp.geometry import distance
 from rmp.kernels import fused as kernel
+from rmp.kernels import solve
 from rmp.leaves.collision import CollisionAvoidance
 from rmp.leaves.cspace import CSpaceTarget
 from rmp.leaves.damping import Damping
@@ -298,6 +299,30 @@ class Plan:
             floats[at + start : at + start + width] = obstacles.params[index]
             floats[at + velocity : at + velocity + 3] = obstacles.velocities[index]
 
+    def step(self, kinematics, q: np.ndarray, v: np.ndarray, resolver) -> np.ndarray | None:
+        """A whole deterministic step in one compiled call: the kinematics, the program and the resolve.
+
+        For a complete plan on a chain of 1-DoF joints with a :class:`rmp.Deterministic` resolver; the same
+        calls as :meth:`rmp.Flow.pullback` then ``resolver.resolve``, so the same bits. Returns ``None``
+        (nothing but the kinematics done) when a self-collision entry yields: the caller takes the general
+        path. Raises the resolver's errors.
+        """
+        q, v = kinematics.checked(q, v)
+        nv = kinematics.nv
+        f, A = np.zeros(nv), np.zeros((nv, nv))
+        qdd, status = kernel.step_state(
+            q, v, *kinematics.chain, kinematics._T, kinematics.Jt, kinematics.dJt, kinematics.supports,
+            self.program, self.F, self.I, f, A, self.out, self.pairs, resolver.metric_scale, resolver.ridge,
+            resolver.max_accel,
+        )  # fmt: skip
+        kinematics.computed(q, v)
+        if status == kernel.YIELDED:
+            return None
+        self._take(kinematics, ())
+        if status != solve.OK:
+            raise solve_error(status, resolver.ridge)
+        return qdd
+
     def pullback(self, kinematics, f: np.ndarray, A: np.ndarray) -> None:
         """Add every leaf's pullback at the kinematics' state into ``f``, ``A`` (the flow's order)."""
         T = kinematics.joint_placements()
@@ -316,6 +341,10 @@ class Plan:
                     self.fused[at].pullback(kinematics, Pullback(f, A))
                     yielded += (at,)
                 start = at + 1
+        self._take(kinematics, yielded)
+
+    def _take(self, kinematics, yielded: tuple) -> None:
+        """Hand the compiled step's results to the fused maps (not to those of ``yielded`` entries)."""
         for e, o, start, size in self._collisions:
             self.fused[e].map.fused_result(self.out[o : o + 3], self.pairs[start : start + size])
         for e, o in self._self_collisions:

@@ -83,6 +83,18 @@ class Kinematics:
             NonFiniteError: if either holds NaN or infinity.
 
         """
+        q, v = self.checked(q, v)
+        if self._chain is None:
+            self.q, self.v = q, v
+            pin.computeJointJacobiansTimeVariation(self.model, self._data, q, v)  # fills self.J, self.dJ
+            self._placements = None
+            self.stamp = next(_STAMPS)
+        else:
+            kernels.chain_kinematics(q, v, *self._chain, self._T, self.Jt, self.dJt)
+            self.computed(q, v)
+
+    def checked(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(q, v)`` as float arrays, checked as :meth:`compute` checks them (nothing is computed)."""
         q = np.asarray(q, dtype=float)
         v = np.asarray(v, dtype=float)
         if q.shape != self._q_shape:
@@ -91,14 +103,17 @@ class Kinematics:
             raise ShapeError("v", self._v_shape, v.shape)
         if not finite2(q, v):
             raise NonFiniteError(f"state must be finite: q={q}, v={v}")
+        return q, v
+
+    def computed(self, q: np.ndarray, v: np.ndarray) -> None:
+        """Take the state ``(q, v)`` whose compiled chain pass was just written into ``_T``, ``Jt``, ``dJt``.
+
+        For a compiled call that runs :func:`rmp.kernels.points.chain_kinematics` itself (a flow's one-call
+        step, :meth:`rmp.fused.Plan.step`) on a chain of 1-DoF joints.
+        """
         self.q, self.v = q, v
-        if self._chain is None:
-            pin.computeJointJacobiansTimeVariation(self.model, self._data, q, v)  # fills self.J, self.dJ
-            self._placements = None
-        else:
-            kernels.chain_kinematics(q, v, *self._chain, self._T, self.Jt, self.dJt)
-            self._placements = self._T
-            self._data_fresh = False
+        self._placements = self._T
+        self._data_fresh = False
         self.stamp = next(_STAMPS)
 
     @property

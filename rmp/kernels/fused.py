@@ -215,6 +215,20 @@ def _run_self_collision(T, Jt, dJt, v, supports, F, I, fo, io, oo, f, A, out):  
 
 
 @njit
+def step_state(q, v, chain, axes, local, T, Jt, dJt, supports, program, F, I, f, A, out, pairs, scale, ridge, max_norm):  # noqa: E501, E741  # fmt: skip
+    """One state's whole step: ``(qdd (nv,), status)``.
+
+    Its kinematics go into ``T, Jt, dJt``, the program into ``f, A`` (zeroed by the caller), then the
+    regularized resolve; the status is :data:`YIELDED` if an entry yields (nothing resolved).
+    """
+    chain_kinematics(q, v, chain, axes, local, T, Jt, dJt)
+    stop = program.shape[0]
+    if pullback_program(T, Jt, dJt, q, v, supports, program, 0, stop, F, I, f, A, out, pairs) < stop:
+        return np.zeros(f.shape[0]), YIELDED
+    return regularized_cholesky_solve(A, f, scale, ridge, max_norm)
+
+
+@njit
 def batch_step(Q, V, chain, axes, local, supports, program, F, I, out, pairs, scale, ridge, max_norm, qdd):  # noqa: E741
     """Resolve the program at every state ``(Q[b], V[b])``: ``qdd[b]`` (B, nv), a status per state (B,).
 
@@ -229,15 +243,8 @@ def batch_step(Q, V, chain, axes, local, supports, program, F, I, out, pairs, sc
     T = np.empty((chain.shape[0], 4, 4))
     Jt, dJt = np.empty((nv, 6)), np.empty((nv, 6))
     for b in range(B):
-        q, v = Q[b], V[b]
-        chain_kinematics(q, v, chain, axes, local, T, Jt, dJt)
-        stop = program.shape[0]
-        if (
-            pullback_program(T, Jt, dJt, q, v, supports, program, 0, stop, F, I, fs[b], As[b], out, pairs)
-            < stop
-        ):
-            status[b] = YIELDED
-            continue
-        x, status[b] = regularized_cholesky_solve(As[b], fs[b], scale, ridge, max_norm)
-        qdd[b] = x
+        qdd[b], status[b] = step_state(
+            Q[b], V[b], chain, axes, local, T, Jt, dJt, supports, program, F, I, fs[b], As[b], out, pairs,
+            scale, ridge, max_norm,
+        )  # fmt: skip
     return status, fs, As

@@ -129,6 +129,30 @@ def test_clearance_results_and_lazy_terms_match_the_own_path(panda):
             np.testing.assert_array_equal(leaf.last.M, other.last.M)
 
 
+def test_one_call_step_equals_the_pullback_and_the_resolve(any_robot, monkeypatch):
+    """A complete plan with the deterministic resolver steps in one compiled call, to the same bits as the
+    general path (the pullback, then the resolver); its errors are the resolver's."""
+    flow = _flow(any_robot, damping_gain=40.0)
+    flow.add(rmp.leaves.SelfCollisionAvoidance())
+    calls = []
+    step = rmp.fused.Plan.step
+    monkeypatch.setattr(rmp.fused.Plan, "step", lambda *a: calls.append(1) or step(*a))
+    for q, v in zip(*_states(any_robot, 20, 6), strict=True):
+        fast = flow.step(q, v)
+        distance, x = flow.leaves[-2].last_min_distance, flow.leaves[0].last.task.x.copy()
+        general = flow.resolver.resolve(flow.pullback(q, v))
+        np.testing.assert_array_equal(fast, general)
+        assert distance == flow.leaves[-2].last_min_distance
+        np.testing.assert_array_equal(x, flow.leaves[0].last.task.x)
+    assert len(calls) == 20
+    far = rmp.Flow(any_robot, leaves=[rmp.leaves.Target(any_robot.ee_frame, [1e308, 0.0, 0.0])])
+    with pytest.raises(rmp.errors.NonFiniteError, match="the pulled-back metric or force is not finite"):
+        far.step(any_robot.home, np.zeros(any_robot.nv))
+    with pytest.raises(rmp.errors.NonFiniteError, match="state must be finite"):
+        far.step(np.full(any_robot.nq, np.nan), np.zeros(any_robot.nv))
+    assert len(calls) == 22 and far.last_qdd is None  # both errors come from the one-call step
+
+
 def test_compiled_kinematics_equal_pinocchio(any_robot):
     kinematics = rmp.Kinematics(any_robot.model)
     assert kinematics._chain is not None
