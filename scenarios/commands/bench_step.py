@@ -50,19 +50,28 @@ def run(args: argparse.Namespace) -> int:
         return 2
     rows = []
     if not args.json:
-        print(
-            f"{'case':<14}{'resolver':<15}{'obstacles':>10}{'samples':>8}{'median us':>12}{'p90 us':>10}"
-            f"{'batch':>7}{'speedup':>9}"
-        )
+        print(table_line(None))
     for row in step_bench.run(calls=args.calls):
         rows.append(row)
         if not args.json:
-            print(
-                f"{row.case:<14}{row.resolver:<15}{row.obstacles:>10}{row.samples or '-':>8}"
-                f"{row.median_us:>12.1f}{row.p90_us:>10.1f}{row.batch or '-':>7}"
-                f"{'-' if row.speedup is None else f'{row.speedup:.1f}x':>9}",
-                flush=True,
-            )
+            print(table_line(row), flush=True)
     if args.json:
         print(json.dumps([row.as_dict() for row in rows], indent=2))
     return 0
+
+
+def table_line(row) -> str:
+    """One line of the table: the header for ``None``, else the row; the case column fits every case name."""
+    from scenarios import step_bench
+
+    width = 2 + max(len(f"suite_{method}") for method in step_bench.SUITE_METHODS)  # the longest case name
+    if row is None:
+        return (
+            f"{'case':<{width}}{'resolver':<15}{'obstacles':>10}{'samples':>8}{'median us':>12}{'p90 us':>10}"
+            f"{'batch':>7}{'speedup':>9}"
+        )
+    return (
+        f"{row.case:<{width}}{row.resolver:<15}{row.obstacles:>10}{row.samples or '-':>8}"
+        f"{row.median_us:>12.1f}{row.p90_us:>10.1f}{row.batch or '-':>7}"
+        f"{'-' if row.speedup is None else f'{row.speedup:.1f}x':>9}"
+    )

@@ -47,6 +47,18 @@ def test_bench_step_json_lists_every_case(capsys):
     assert solve["samples"] == 32 and solve["obstacles"] >= 1
 
 
+def test_the_table_keeps_its_columns_for_the_longest_case():
+    from scenarios.commands.bench_step import table_line
+    from scenarios.step_bench import BenchRow
+
+    header = table_line(None)
+    for method in SUITE_METHODS:
+        line = table_line(BenchRow(f"suite_{method}", "wasserstein", 1, 468.0, 900.0, samples=32))
+        assert len(line) == len(header)
+        assert line[header.index("resolver") :].startswith("wasserstein")
+        assert line.split()[:2] == [f"suite_{method}", "wasserstein"]
+
+
 def test_bench_step_rejects_too_few_calls(capsys):
     assert main(["bench", "step", "--calls", "3"]) == 2
     assert "--calls" in capsys.readouterr().err
