@@ -2,7 +2,9 @@
 
 Each primitive is a small frozen dataclass in world coordinates [m] with an optional linear velocity
 [m/s] (used by the collision leaf's damping term when an obstacle moves). ``moved(position)`` returns a
-copy at a new position; scenario code moves obstacles every control step that way.
+copy at a new position; scenario code moves obstacles every control step that way, so a sphere's, box's
+or capsule's ``moved`` validates only the fields it changes (the others were validated when the primitive
+was made) and shares the rest with the original, as ``dataclasses.replace`` would.
 """
 
 from __future__ import annotations
@@ -30,6 +32,20 @@ def _positive(value: float, what: str) -> float:
     if not np.isfinite(value) or value <= 0.0:
         raise InvalidGain(f"{what} must be a positive finite number [m], got {value}")
     return value
+
+
+def _with(primitive, base: type, **fields):
+    """A copy of ``primitive`` with the already validated ``fields`` replaced.
+
+    The other fields are the original's objects, as ``dataclasses.replace`` (which validates every field
+    again) would give them. A subclass of ``base`` goes through ``replace``: its ``__post_init__`` runs.
+    """
+    if type(primitive) is not base:
+        return replace(primitive, **fields)
+    copy = object.__new__(base)
+    copy.__dict__.update(primitive.__dict__)
+    copy.__dict__.update(fields)
+    return copy
 
 
 def _rotation(value) -> np.ndarray:
@@ -63,7 +79,9 @@ class Sphere:
 
     def moved(self, position, velocity=None) -> Sphere:
         """Return this sphere centred at ``position`` (and with ``velocity`` if given)."""
-        return replace(self, center=position, velocity=self.velocity if velocity is None else velocity)
+        center = _vector(position, "Sphere.center")
+        velocity = self.velocity if velocity is None else _vector(velocity, "Sphere.velocity")
+        return _with(self, Sphere, center=center, velocity=velocity)
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,7 +109,9 @@ class Box:
 
     def moved(self, position, velocity=None) -> Box:
         """Return this box centred at ``position`` (and with ``velocity`` if given)."""
-        return replace(self, center=position, velocity=self.velocity if velocity is None else velocity)
+        center = _vector(position, "Box.center")
+        velocity = self.velocity if velocity is None else _vector(velocity, "Box.velocity")
+        return _with(self, Box, center=center, velocity=velocity)
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,9 +137,9 @@ class Capsule:
     def moved(self, position, velocity=None) -> Capsule:
         """Return this capsule translated so that its midpoint is at ``position``."""
         shift = np.asarray(position, dtype=float) - self.position
-        return replace(
-            self, a=self.a + shift, b=self.b + shift, velocity=self.velocity if velocity is None else velocity
-        )
+        a, b = _vector(self.a + shift, "Capsule.a"), _vector(self.b + shift, "Capsule.b")
+        velocity = self.velocity if velocity is None else _vector(velocity, "Capsule.velocity")
+        return _with(self, Capsule, a=a, b=b, velocity=velocity)
 
 
 @dataclass(frozen=True, eq=False)
