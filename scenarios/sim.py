@@ -44,7 +44,7 @@ import mujoco
 import numpy as np
 
 from rmp.errors import NonFiniteError, RmpError, ShapeError
-from robots.mujoco_model import EE_SITE, build_model, matrix_to_quat, obstacle_pose
+from robots.mujoco_model import EE_SITE, build_model, obstacle_pose
 from robots.robot import Robot
 from scenarios.clock import StepTimer
 from scenarios.contacts import FLOOR_INDEX, Contact, ContactQueries
@@ -115,6 +115,7 @@ class Simulator(ContactQueries):
         self._qpos, self._qvel, self._ctrl = data.qpos, data.qvel, data.ctrl
         self._bias, self._passive = data.qfrc_bias, data.qfrc_passive
         self._site_xpos, self._site_xmat = data.site_xpos, data.site_xmat  # views, read every step
+        self._mocap_pos, self._mocap_quat = data.mocap_pos, data.mocap_quat  # views, written every step
         self._index_geoms()
         self._contacts: list[Contact] | None = None
         self._kinematics_stale = False
@@ -268,14 +269,15 @@ class Simulator(ContactQueries):
                 f"obstacle {index} is not a moving obstacle; moving obstacles: {list(self._moving)}"
             )
         position = self._vector(position, "position", 3)
-        self._data.mocap_pos[mocap] = position
+        self._mocap_pos[mocap] = position
         if rotation is not None:
             rotation = np.asarray(rotation, dtype=float)
             if rotation.shape != (3, 3):
                 raise ShapeError("rotation", (3, 3), rotation.shape)
-            if not _all_finite(rotation.reshape(9)):
+            entries = np.ascontiguousarray(rotation).reshape(9)
+            if not _all_finite(entries):
                 raise NonFiniteError(f"rotation must be finite, got {rotation}")
-            self._data.mocap_quat[mocap] = matrix_to_quat(rotation)
+            mujoco.mju_mat2Quat(self._mocap_quat[mocap], entries)  # matrix_to_quat, written in place
         self._contacts = None
         self._kinematics_stale = True
 

@@ -105,6 +105,7 @@ class TrueClearance:
         pairs = [(i, o) for o in solid for i in range(L)]
         self._pair_link = np.array([i for i, _ in pairs], dtype=np.int64)
         self._pair_obstacle = np.array([o for _, o in pairs], dtype=np.int64)
+        self._pair_row = self._pair_obstacle + L  # the obstacles' rows of the capsule arrays
         self._world = np.zeros((L + O, 2, 3))
         self._bounds = np.zeros(len(pairs))
         self._candidates = np.zeros(len(pairs), dtype=np.int64)
@@ -122,8 +123,11 @@ class TrueClearance:
         """Pose obstacle ``index`` like ``obstacle`` (a moved primitive; the shape stays)."""
         if isinstance(obstacle, Plane):  # a half-space is built in world coordinates: a new one
             self._obstacles[index] = coal_obstacle(obstacle)
-        else:
-            self._obstacles[index] = (self._obstacles[index][0], coal_placement(obstacle))
+        else:  # this object's own placement, set in place to coal_placement(obstacle)
+            position, rotation = obstacle_pose(obstacle)
+            placement = self._obstacles[index][1]
+            placement.setRotation(np.asarray(rotation, float))
+            placement.setTranslation(np.asarray(position, float))
         self._place(index)
 
     def _pair_bounds(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -137,12 +141,14 @@ class TrueClearance:
             self._ends,
             self._radii,
             self._pair_link,
-            self._pair_obstacle + L,
+            self._pair_row,
             -np.inf,
             self._world,
             self._bounds,
             self._candidates,
         )
+        if not self._planes:  # the buffers themselves: the next call overwrites them
+            return self._bounds, self._pair_link, self._pair_obstacle
         bounds, links, obstacles = [self._bounds], [self._pair_link], [self._pair_obstacle]
         for o in self._planes:  # signed heights of the link capsules' ends above the plane
             plane = self._obstacles[o][0]
@@ -160,19 +166,17 @@ class TrueClearance:
         q = np.asarray(q, float)
         pin.updateGeometryPlacements(self._model, self._data, self._geometry, self._gdata, q)
         bounds, links, obstacles = self._pair_bounds(q)
-        placements = self._gdata.oMg
+        placements, shapes, request, result = self._gdata.oMg, self._links, self._request, self._result
         best, placed = math.inf, {}
         for k in np.argsort(bounds, kind="stable").tolist():
-            if bounds[k] > 0.0 and bounds[k] >= best + SKIP_MARGIN_M:
+            bound = float(bounds[k])
+            if bound > 0.0 and bound >= best + SKIP_MARGIN_M:
                 break  # this pair and every later one are farther than the best so far
             link = int(links[k])
-            if link not in placed:
-                placement = placements[link]
-                placed[link] = coal.Transform3s(placement.rotation, placement.translation)
+            placement = placed.get(link)
+            if placement is None:  # coal takes Pinocchio's placement as its Transform3s (the same numbers)
+                placement = placed[link] = placements[link]
             geometry, where = self._obstacles[int(obstacles[k])]
-            self._result.clear()
-            distance = coal.distance(
-                self._links[link], placed[link], geometry, where, self._request, self._result
-            )
-            best = min(best, float(distance))
+            result.clear()
+            best = min(best, float(coal.distance(shapes[link], placement, geometry, where, request, result)))
         return best
