@@ -75,8 +75,7 @@ class ContactQueries:
     def _detect(self) -> list[Contact]:
         """The contacts at the current state, detected once per state (the list is shared: do not modify)."""
         if self._contacts is None:
-            self._refresh_kinematics()
-            count = detect_contacts(self._model, self._data)
+            count = self._collide()
             found = []
             if count:
                 pairs = self._data.contact.geom[:count]
@@ -89,13 +88,32 @@ class ContactQueries:
             self._contacts = found
         return self._contacts
 
+    def _collide(self) -> int:
+        """Run MuJoCo's collision detection at the current state; return the number of contacts found."""
+        self._refresh_kinematics()
+        return detect_contacts(self._model, self._data)
+
     def robot_obstacle_contacts(self) -> list[Contact]:
         """Return the contacts between robot geoms and obstacles (the floor excluded)."""
         return [contact for contact in self.contacts() if contact.obstacle >= 0]
 
     def collided(self) -> bool:
-        """Return whether any robot geom penetrates an obstacle (signed distance < 0; the floor excluded)."""
-        return any(contact.distance < 0.0 and contact.obstacle >= 0 for contact in self._detect())
+        """Return whether any robot geom penetrates an obstacle (signed distance < 0; the floor excluded).
+
+        What :meth:`contacts` would say, read from MuJoCo's contact arrays without making the
+        :class:`Contact` list (a later :meth:`contacts` at the same state detects them again).
+        """
+        if self._contacts is not None:
+            return any(contact.distance < 0.0 and contact.obstacle >= 0 for contact in self._contacts)
+        count = self._collide()
+        if not count:
+            self._contacts = []
+            return False
+        contact, role = self._data.contact, self._geom_obstacle
+        pairs = contact.geom[:count]
+        first = role[pairs[:, 0]]  # as in _detect: the other geom is the first one unless that is the robot's
+        obstacle = np.where(first == -2, role[pairs[:, 1]], first)
+        return bool(np.any((contact.dist[:count] < 0.0) & (obstacle >= 0)))
 
     def min_clearance(self, distmax: float = 1.0) -> float:
         """Return the smallest signed distance [m] between robot geoms and obstacles, at most ``distmax``.
