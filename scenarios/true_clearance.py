@@ -83,6 +83,7 @@ class TrueClearance:
         self._data, self._gdata = pin.Data(self._model), pin.GeometryData(self._geometry)
         objects = self._geometry.geometryObjects
         self._links = [g.geometry for g in objects]
+        self._placed = list(self._gdata.oMg)  # the links' world placements: live references into the data
         self._obstacles = [coal_obstacle(ob) for ob in obstacles]
         self._request, self._result = coal.DistanceRequest(), coal.DistanceResult()
         self._kinematics = Kinematics(self._model)
@@ -94,6 +95,7 @@ class TrueClearance:
             (np.zeros(3), np.zeros(3), 0.0) if o in self._planes else bounding_capsule(g)
             for o, (g, _) in enumerate(self._obstacles)
         ]
+        self._point = [a.tobytes() == b.tobytes() for a, b, _ in self._local]  # a sphere's: both ends one
         self._joints = np.array([g.parentJoint for g in objects] + [0] * O, dtype=np.int64)
         self._ends = np.zeros((L + O, 2, 3))
         self._radii = np.zeros(L + O)
@@ -116,7 +118,10 @@ class TrueClearance:
         placement = self._obstacles[index][1]
         rotation, translation = np.asarray(placement.getRotation()), np.asarray(placement.getTranslation())
         row = len(self._links) + index
-        self._ends[row, 0], self._ends[row, 1] = rotation @ a + translation, rotation @ b + translation
+        if self._point[index]:
+            self._ends[row] = rotation @ a + translation
+        else:
+            self._ends[row, 0], self._ends[row, 1] = rotation @ a + translation, rotation @ b + translation
         self._radii[row] = r
 
     def move(self, index: int, obstacle) -> None:
@@ -166,17 +171,15 @@ class TrueClearance:
         q = np.asarray(q, float)
         pin.updateGeometryPlacements(self._model, self._data, self._geometry, self._gdata, q)
         bounds, links, obstacles = self._pair_bounds(q)
-        placements, shapes, request, result = self._gdata.oMg, self._links, self._request, self._result
-        best, placed = math.inf, {}
+        placed, shapes, request, result = self._placed, self._links, self._request, self._result
+        best = math.inf
         for k in np.argsort(bounds, kind="stable").tolist():
             bound = float(bounds[k])
             if bound > 0.0 and bound >= best + SKIP_MARGIN_M:
                 break  # this pair and every later one are farther than the best so far
             link = int(links[k])
-            placement = placed.get(link)
-            if placement is None:  # coal takes Pinocchio's placement as its Transform3s (the same numbers)
-                placement = placed[link] = placements[link]
             geometry, where = self._obstacles[int(obstacles[k])]
-            result.clear()
-            best = min(best, float(coal.distance(shapes[link], placement, geometry, where, request, result)))
+            result.clear()  # coal takes Pinocchio's placement as its Transform3s (the same numbers)
+            distance = coal.distance(shapes[link], placed[link], geometry, where, request, result)
+            best = min(best, float(distance))
         return best
