@@ -252,30 +252,36 @@ def run_scenario(
     position, rotation = sim.ee_pose()
     command, statuses = None, dict.fromkeys(("ok", "stale", "invalid", "braking", "dropped"), 0)
     collision_leaf, qpos, qvel = setup.collision_leaf, sim.data.qpos, sim.data.qvel
+    motions, seeing = list(setup.motions.items()), bool(scenario.cameras)
+    faulty, blind = faults.any, faults.blind
+    leaves = (setup.detour_leaf, setup.body_detour_leaf, setup.posture_leaf)
+    proposals = [] if seeing else [leaf for leaf in leaves if leaf is not None]
     clock = time.perf_counter_ns
     wall_start = None
     try:
-        if scenario.cameras:  # set-up (an offscreen OpenGL context), not loop time
+        if seeing:  # set-up (an offscreen OpenGL context), not loop time
             cameras = DepthCameras(sim.model, scenario.cameras)
         wall_start = time.perf_counter()
         for k in range(steps):
             t = k * dt
-            if setup.motions:
-                for i, motion in setup.motions.items():
+            if motions:
+                for i, motion in motions:
                     centre, velocity = motion.state(t)
-                    obstacles[i] = obstacles[i].moved(centre, np.zeros(3) if faults.blind else velocity)
+                    obstacles[i] = obstacles[i].moved(centre, np.zeros(3) if blind else velocity)
                     sim.set_obstacle(i, obstacles[i])
                     truth.move(i, obstacles[i])
-                    if not scenario.cameras:  # one packed row rewritten, the same steps as a full update
+                    if not seeing:  # one packed row rewritten, the same steps as a full update
                         collision_leaf.move_obstacle(i, obstacles[i])
-                for proposal in (setup.detour_leaf, setup.body_detour_leaf, setup.posture_leaf):
-                    if proposal is not None and not scenario.cameras:
-                        proposal.update(obstacles)
+                for proposal in proposals:
+                    proposal.update(obstacles)
             if cameras is not None:  # the flow sees the obstacles only through the cameras' clouds
                 if cameras.due(t):
                     collision_leaf.update([cameras.capture(sim.data, t)])
-            q_m, v_m, t_m = injector.measure(sim.q, sim.v, sim.t)
-            if command is not None and injector.drop():
+            if faulty:
+                q_m, v_m, t_m = injector.measure(sim.q, sim.v, sim.t)
+            else:  # what the injector measures without faults: the state itself
+                q_m, v_m, t_m = qpos.copy(), qvel.copy(), sim.t
+            if command is not None and faulty and injector.drop():
                 statuses["dropped"] += 1
                 step_us = np.nan
             else:
@@ -287,22 +293,23 @@ def run_scenario(
                     error = controller.error
             clearance = collision_leaf.last_min_distance if collision_leaf is not None else np.inf
             apply(sim, command)
+            now = sim.t
             position, rotation = sim.ee_pose()
             goal = goals[min(tracker.active, len(goals) - 1)]
             offset = position - goal.position
             position_error = math.sqrt(offset.dot(offset))  # np.linalg.norm's arithmetic
-            orientation_error = goal.orientation_error(rotation) if goal.has_orientation else 0.0
-            within = position_error <= tol_p and (not goal.has_orientation or orientation_error <= tol_o)
+            oriented = goal.has_orientation
+            orientation_error = goal.orientation_error(rotation) if oriented else 0.0
+            within = position_error <= tol_p and (not oriented or orientation_error <= tol_o)
             active = tracker.active
-            if tracker.update(sim.t, within) and not tracker.done:
+            if tracker.update(now, within) and not tracker.done:
                 setup.set_goal(tracker.active)
-            record.t[k] = sim.t
-            record.q[k], record.v[k], record.qdd[k] = qpos, qvel, command.qdd
+            record.t[k], record.q[k], record.v[k], record.qdd[k] = now, qpos, qvel, command.qdd
             record.ee_position[k], record.ee_rotation[k] = position, rotation
             record.position_error[k], record.orientation_error[k] = position_error, orientation_error
             record.clearance[k], record.active_target[k], record.step_us[k] = clearance, active, step_us
             record.contact[k] = sim.collided() if obstacles else False
-            for i in setup.motions:
+            for i, _ in motions:
                 record.obstacle_positions[k, i] = obstacles[i].position
             record.count = k + 1
             if k % DEFAULT_EVERY == 0 or tracker.done:
