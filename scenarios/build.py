@@ -66,11 +66,16 @@ class Goal:
         """Angle [rad] between the tool orientation ``rotation`` (3, 3) and the one asked (0 if none)."""
         if self.rotation is not None:
             cos = 0.5 * (np.trace(self.rotation.T @ rotation) - 1.0)
-            return float(np.arccos(np.clip(cos, -1.0, 1.0)))
+            return _angle(cos)
         if self.axis is not None:
             column = rotation[:, "xyz".index(self.frame_axis)]
-            return float(np.arccos(np.clip(np.dot(column, self.axis), -1.0, 1.0)))
+            return _angle(np.dot(column, self.axis))
         return 0.0
+
+
+def _angle(cos: float) -> float:
+    """``arccos`` [rad] of ``cos`` clipped to ``[-1, 1]`` (what ``np.clip`` gives, at a tenth of its cost)."""
+    return float(np.arccos(min(max(cos, -1.0), 1.0)))
 
 
 @dataclass
