@@ -97,6 +97,12 @@ class ObstacleMotion:
         object.__setattr__(self, "_segments", segments)
         object.__setattr__(self, "_lengths", lengths)
         object.__setattr__(self, "_total", float(lengths.sum()))
+        pieces = [  # (length, unit direction, start) of each piece with a length
+            (float(length), segment / length, origin)
+            for segment, length, origin in zip(segments, lengths, self.points[:-1], strict=True)
+            if length > 0
+        ]
+        object.__setattr__(self, "_pieces", pieces)
 
     def position(self, t: float) -> np.ndarray:
         """Return the reference point at time ``t`` [s]."""
@@ -117,7 +123,7 @@ class ObstacleMotion:
         return self._along(t)
 
     def _along(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        segments, lengths, total = self._segments, self._lengths, self._total
+        total = self._total
         if total < 1e-12:
             return self.points[0].copy(), np.zeros(3)
         s, sign = self.speed_mps * max(t, 0.0), 1.0
@@ -127,9 +133,8 @@ class ObstacleMotion:
                 s, sign = 2.0 * total - s, -1.0
         elif s >= total:
             return self.points[-1].copy(), np.zeros(3)
-        for segment, length, origin in zip(segments, lengths, self.points[:-1], strict=True):
-            if s <= length and length > 0:
-                direction = segment / length
+        for length, direction, origin in self._pieces:
+            if s <= length:
                 return origin + direction * s, sign * self.speed_mps * direction
             s -= length
         return self.points[-1].copy(), np.zeros(3)

@@ -45,6 +45,35 @@ def test_waypoint_motion_loops_back_and_forth():
     np.testing.assert_allclose(motion.position(2.25), [0.25, 0, 1])
 
 
+def _walked(points, speed, loop, t):
+    """The polyline's point and velocity at ``t``, piece by piece (the reference of ``ObstacleMotion``)."""
+    lengths = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    total = float(lengths.sum())
+    s, sign = speed * max(t, 0.0), 1.0
+    if loop:
+        s = s % (2.0 * total)
+        if s > total:
+            s, sign = 2.0 * total - s, -1.0
+    elif s >= total:
+        return points[-1], np.zeros(3)
+    for segment, length, origin in zip(np.diff(points, axis=0), lengths, points[:-1], strict=True):
+        if s <= length and length > 0:
+            return origin + segment / length * s, sign * speed * (segment / length)
+        s -= length
+    return points[-1], np.zeros(3)
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.floats(0, 20), st.floats(0.05, 2.0), st.booleans())
+def test_waypoint_state_is_the_walk_along_the_pieces_bit_for_bit(t, speed, loop):
+    waypoints = [[0.3, 0.2, 1.0], [0.3, 0.2, 1.0], [0.5, -0.1, 0.7], [0.1, 0.0, 0.4]]  # one piece of length 0
+    motion = ObstacleMotion.of(_sphere({"waypoints": waypoints, "speed_mps": speed, "loop": loop}))
+    position, velocity = motion.state(t)
+    want_position, want_velocity = _walked(motion.points, speed, loop, t)
+    np.testing.assert_array_equal(position, want_position)
+    np.testing.assert_array_equal(velocity, want_velocity)
+
+
 @settings(max_examples=60, deadline=None)
 @given(st.floats(0, 20), st.floats(0.05, 2.0), st.booleans())
 def test_state_is_position_and_velocity_in_one(t, speed, loop):
