@@ -84,3 +84,22 @@ def test_a_subclass_is_moved_through_its_own_validation():
     moved = ball.moved([0.1, 0.0, 0.5])
     assert type(moved) is Ball and len(seen) == 2
     np.testing.assert_array_equal(seen[-1], [0.1, 0.0, 0.5])
+
+
+def test_a_replaced_obstacle_packs_like_a_new_set():
+    """``ObstacleSet.replace`` leaves the arrays and ``moving`` flag of a set made with the new list."""
+    from rmp.geometry.obstacle_set import ObstacleSet
+
+    still = [rmp.Sphere([0.4, 0.0, 0.5], 0.1), PRIMITIVES["box"], PRIMITIVES["capsule"], PRIMITIVES["plane"]]
+    packed = ObstacleSet(still)
+    assert not packed.moving
+    steps = [(0, [0.0, 0.2, 0.0]), (2, [-0.0, 0.0, 0.1]), (0, [0.0, -0.0, 0.0]), (1, None), (2, [0.0] * 3)]
+    for (index, velocity), moving in zip(steps, [True, True, True, True, False], strict=True):
+        still[index] = still[index].moved(still[index].position + 0.05, velocity)
+        assert packed.replace(index, still[index])
+        fresh = ObstacleSet(still)
+        assert packed.moving == fresh.moving
+        for name in ("kinds", "params", "velocities"):
+            assert np.array_equal(getattr(packed, name), getattr(fresh, name)), name
+        assert packed.moving == moving  # velocity None above: the obstacle kept its own
+    assert not packed.replace(0, PRIMITIVES["box"]) and not packed.replace(9, still[0])
