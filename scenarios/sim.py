@@ -44,7 +44,8 @@ import mujoco
 import numpy as np
 
 from rmp.errors import NonFiniteError, RmpError, ShapeError
-from robots.mujoco_model import EE_SITE, build_model, obstacle_pose
+from rmp.geometry import Sphere
+from robots.mujoco_model import EE_SITE, build_model, matrix_to_quat, obstacle_pose
 from robots.robot import Robot
 from scenarios.clock import StepTimer
 from scenarios.contacts import FLOOR_INDEX, Contact, ContactQueries
@@ -58,6 +59,11 @@ __all__ = [
     "control_steps",
     "joint_limit_violations",
 ]
+
+
+#: the rotation :func:`obstacle_pose` gives an unrotated frame (a sphere's; read-only), and its quaternion
+_UNROTATED = obstacle_pose(Sphere(np.zeros(3), 1.0))[1]
+_UNROTATED_QUAT = matrix_to_quat(_UNROTATED)
 
 
 class SimulationError(RmpError, ValueError):
@@ -114,7 +120,7 @@ class Simulator(ContactQueries):
         data = self._data
         self._qpos, self._qvel, self._ctrl = data.qpos, data.qvel, data.ctrl
         self._bias, self._passive = data.qfrc_bias, data.qfrc_passive
-        self._site_xpos, self._site_xmat = data.site_xpos, data.site_xmat  # views, read every step
+        self._site_xpos, self._site_xmat = data.site_xpos, data.site_xmat.reshape(-1, 3, 3)  # views
         self._mocap_pos, self._mocap_quat = data.mocap_pos, data.mocap_quat  # views, written every step
         self._index_geoms()
         self._contacts: list[Contact] | None = None
@@ -250,7 +256,7 @@ class Simulator(ContactQueries):
 
     def ee_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Return the tool-centre site's world position [m], shape ``(3,)``, and rotation, ``(3, 3)``."""
-        return self._site_xpos[self._ee].copy(), self._site_xmat[self._ee].reshape(3, 3).copy()
+        return self._site_xpos[self._ee].copy(), self._site_xmat[self._ee].copy()
 
     def set_obstacle_pose(self, index: int, position, rotation=None) -> None:
         """Move the moving obstacle ``index``: frame origin ``position`` [m], world-from-frame ``rotation``.
@@ -270,7 +276,9 @@ class Simulator(ContactQueries):
             )
         position = self._vector(position, "position", 3)
         self._mocap_pos[mocap] = position
-        if rotation is not None:
+        if rotation is _UNROTATED:  # a moving sphere, every step: known valid, converted once
+            self._mocap_quat[mocap] = _UNROTATED_QUAT
+        elif rotation is not None:
             rotation = np.asarray(rotation, dtype=float)
             if rotation.shape != (3, 3):
                 raise ShapeError("rotation", (3, 3), rotation.shape)

@@ -1,7 +1,8 @@
-"""``Simulator.collided`` (read from MuJoCo's contact arrays) says what the listed contacts say."""
+"""The simulator's per-step shortcuts: ``collided`` says what the listed contacts say; a sphere is posed."""
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -72,3 +73,23 @@ def test_collided_after_the_state_changes(panda):
     sim.set_obstacle_pose(0, elbow)
     sim.step(np.zeros(panda.nv))
     assert sim.collided()
+
+
+def test_a_moving_sphere_is_posed_like_any_frame(panda):
+    """``set_obstacle`` of a sphere writes the identity's quaternion, even after a rotated pose."""
+    sphere = Sphere([0.5, 0.0, 0.4], 0.05)
+    sim = Simulator(panda, [sphere, Box([1.0, 1.0, 1.0], [0.1, 0.1, 0.1])], moving=[0, 1])
+    mocap = sim.model.body_mocapid[sim.model.geom_bodyid[sim.model.geom("obstacle_0").id]]
+    expected = np.zeros(4)
+    mujoco.mju_mat2Quat(expected, np.eye(3).reshape(9))
+    sim.set_obstacle_pose(0, [0.4, 0.1, 0.5], pin.rpy.rpyToMatrix(0.3, 0.2, 0.1))
+    assert not np.array_equal(sim.data.mocap_quat[mocap], expected)
+    sim.set_obstacle(0, sphere.moved([0.5, 0.1, 0.4]))
+    assert sim.data.mocap_quat[mocap].tobytes() == expected.tobytes()
+    np.testing.assert_array_equal(sim.data.mocap_pos[mocap], [0.5, 0.1, 0.4])
+    position, rotation = sim.obstacle_pose(0)
+    np.testing.assert_array_equal(position, [0.5, 0.1, 0.4])
+    np.testing.assert_allclose(rotation, np.eye(3), atol=1e-15)
+    box = Box([0.9, 1.0, 1.0], [0.1, 0.1, 0.1], rotation=pin.rpy.rpyToMatrix(0.0, 0.0, 0.5))
+    sim.set_obstacle(1, box)  # a rotated frame: converted
+    np.testing.assert_allclose(sim.obstacle_pose(1)[1], box.rotation, atol=1e-12)
