@@ -139,16 +139,16 @@ def _collision(leaf):
         leaf.weight, m.cutoff, _gains(leaf, BARRIER_GAINS), m._radii, m._offsets, obstacles.params,
         obstacles.velocities,
     )  # fmt: skip
-    assert len(floats) == _obstacle_rows(leaf, len(obstacles))[1]  # the layout _obstacle_rows reads
+    assert len(floats) == _obstacle_rows(leaf)[1] + 3 * len(obstacles)  # the layout _obstacle_rows reads
     ints = _ints(len(m._radii), len(obstacles), -1, m._joints, obstacles.kinds)  # -1: pair offset, set later
     return kernel.COLLISION, floats, ints
 
 
-def _obstacle_rows(leaf, index: int) -> tuple[int, int]:
-    """Where obstacle ``index``'s parameter row and velocity start in :func:`_collision`'s floats."""
+def _obstacle_rows(leaf) -> tuple[int, int]:
+    """Where obstacle 0's parameter row and velocity start in :func:`_collision`'s floats."""
     spheres, count = len(leaf.map._radii), len(leaf.map.obstacles)
     params = 2 + len(BARRIER_GAINS) + 4 * spheres  # weight, cutoff, gains, radii, offsets (3 per sphere)
-    return params + distance.PARAMS * index, params + distance.PARAMS * count + 3 * index
+    return params, params + distance.PARAMS * count
 
 
 def _self_collision(leaf):
@@ -242,6 +242,7 @@ class Plan:
         self.segments = [FUSED[type(leaf)][1](leaf) for leaf in self.fused]
         rows, fo, io, outputs, pair_size = [], 0, 0, 0, 0
         self._collisions, self._self_collisions = [], []
+        self._obstacle_rows: dict[int, tuple[int, int, int]] = {}  # id(leaf) -> (entry, params, velocities)
         for kind, floats, ints in self.segments:
             out = 0
             if kind == kernel.SELF_COLLISION:
@@ -249,6 +250,8 @@ class Plan:
                 self._self_collisions.append((len(rows), out))
                 outputs += 3
             if kind == kernel.COLLISION:
+                leaf = self.fused[len(rows)]
+                self._obstacle_rows[id(leaf)] = (len(rows), *(fo + at for at in _obstacle_rows(leaf)))
                 ints[2] = pair_size
                 out = outputs
                 self._collisions.append((len(rows), out, pair_size, int(ints[0] * ints[1])))
@@ -291,13 +294,13 @@ class Plan:
         After :meth:`rmp.maps.SphereObstacleDistance.replace_obstacle`: the obstacle's parameter row and
         velocity are the only floats of the leaf's segment that change (the layout of :func:`_collision`).
         """
-        e = next(k for k, fused in enumerate(self.fused) if fused is leaf)
+        e, params, velocities = self._obstacle_rows[id(leaf)]
         obstacles, width = leaf.map.obstacles, distance.PARAMS
-        start, velocity = _obstacle_rows(leaf, index)
-        fo = self.program[e, 1]
-        for floats, at in ((self.segments[e][1], 0), (self.F, fo)):  # the segment's copy and the program's
-            floats[at + start : at + start + width] = obstacles.params[index]
-            floats[at + velocity : at + velocity + 3] = obstacles.velocities[index]
+        p, v = params + width * index, velocities + 3 * index
+        row, velocity = obstacles.params[index], obstacles.velocities[index]
+        self.F[p : p + width], self.F[v : v + 3] = row, velocity
+        fo, segment = self.program[e, 1], self.segments[e][1]  # the segment's copy too
+        segment[p - fo : p - fo + width], segment[v - fo : v - fo + 3] = row, velocity
 
     def step(self, kinematics, q: np.ndarray, v: np.ndarray, resolver) -> np.ndarray | None:
         """A whole deterministic step in one compiled call: the kinematics, the program and the resolve.
