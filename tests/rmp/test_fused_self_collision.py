@@ -14,9 +14,9 @@ import pinocchio as pin
 import pytest
 
 import rmp
-from rmp.algebra import Pullback
 from rmp.fused import fusible
 from robots.paths import share_dir
+from tests.rmp.test_fused import _general
 from tests.robots.conftest import load_quietly, ur5_urdf
 
 
@@ -47,15 +47,6 @@ def _with_capsule(robot):
         shape = coal.Capsule(0.03, 0.1) if g.name == CAPSULE_LINK[robot.name] else g.geometry
         model.addGeometryObject(pin.GeometryObject(g.name, g.parentJoint, g.placement, shape))
     return rmp.maps.CulledPairDistance(model, robot.self_collision_pairs, cutoff=RADIUS)
-
-
-def _general(flow, q, v):
-    """The root RMP of the leaves' own pullbacks, one after the other."""
-    flow.kinematics.compute(q, v)
-    total = Pullback(np.zeros(flow.kinematics.nv), np.zeros((flow.kinematics.nv,) * 2))
-    for leaf in flow.leaves:
-        leaf.pullback(flow.kinematics, total)
-    return total
 
 
 def _near_states(robot, flow, count, seed):
