@@ -242,7 +242,7 @@ class Plan:
         self.segments = [FUSED[type(leaf)][1](leaf) for leaf in self.fused]
         rows, fo, io, outputs, pair_size = [], 0, 0, 0, 0
         self._collisions, self._self_collisions = [], []
-        self._obstacle_rows: dict[int, tuple[int, int, int]] = {}  # id(leaf) -> (entry, params, velocities)
+        self._obstacle_layout: dict[int, tuple[int, int, int]] = {}  # id(leaf) -> (entry, params, velocities)
         for kind, floats, ints in self.segments:
             out = 0
             if kind == kernel.SELF_COLLISION:
@@ -251,7 +251,7 @@ class Plan:
                 outputs += 3
             if kind == kernel.COLLISION:
                 leaf = self.fused[len(rows)]
-                self._obstacle_rows[id(leaf)] = (len(rows), *(fo + at for at in _obstacle_rows(leaf)))
+                self._obstacle_layout[id(leaf)] = (len(rows), *(fo + at for at in _obstacle_rows(leaf)))
                 ints[2] = pair_size
                 out = outputs
                 self._collisions.append((len(rows), out, pair_size, int(ints[0] * ints[1])))
@@ -294,7 +294,7 @@ class Plan:
         After :meth:`rmp.maps.SphereObstacleDistance.replace_obstacle`: the obstacle's parameter row and
         velocity are the only floats of the leaf's segment that change (the layout of :func:`_collision`).
         """
-        e, params, velocities = self._obstacle_rows[id(leaf)]
+        e, params, velocities = self._obstacle_layout[id(leaf)]
         obstacles, width = leaf.map.obstacles, distance.PARAMS
         p, v = params + width * index, velocities + 3 * index
         row, velocity = obstacles.params[index], obstacles.velocities[index]

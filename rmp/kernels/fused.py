@@ -20,7 +20,7 @@ the same bit for bit:
   :func:`~rmp.leaves.collision.barrier_policy`, :func:`~rmp.kernels.pullback.accumulate_spheres` (the map's
   own ``pullback_into``);
 - ``SELF_COLLISION`` (:class:`rmp.leaves.SelfCollisionAvoidance` on :class:`rmp.maps.CulledPairDistance`):
-  :func:`~rmp.maps.culled_distance.capsule_bounds`, :func:`~rmp.maps.culled_distance.narrow_terms`,
+  :func:`~rmp.maps.capsule_bounds.capsule_bounds`, :func:`~rmp.maps.culled_distance.narrow_terms`,
   :func:`~rmp.leaves.collision.barrier_policy`, :func:`~rmp.kernels.pullback.accumulate`. A state where a
   candidate pair is left to coal (touching polytopes, another shape) *yields*: the program
   stops before adding anything of that entry and returns its index, the caller runs the leaf's own pullback
@@ -53,7 +53,8 @@ from rmp.leaves.joint_limits import limit_policy
 from rmp.leaves.orientation import axis_policy
 from rmp.leaves.target import target_policy
 from rmp.leaves.velocity_cap import cap_policy
-from rmp.maps.culled_distance import capsule_bounds, narrow_terms
+from rmp.maps.capsule_bounds import capsule_bounds
+from rmp.maps.culled_distance import narrow_terms
 from rmp.maps.frame_axis import frame_axes
 from rmp.maps.joints import limit_state, selected_state
 from rmp.maps.sphere_distance import clearances
@@ -189,7 +190,7 @@ def _run_self_collision(T, Jt, dJt, v, supports, F, I, fo, io, oo, f, A, out):  
     ends, radii = F[r : r + 6 * G].reshape(G, 2, 3), F[r + 6 * G : r + 7 * G]
     r += 7 * G
     centres, vertices = F[r : r + 3 * G].reshape(G, 3), F[r + 3 * G : r + 3 * G + 3 * V].reshape(V, 3)
-    world, bounds, index = np.empty((G, 2, 3)), np.empty(P), np.zeros((3, P), dtype=np.int64)
+    world, bounds, index = np.empty((G, 2, 3)), np.empty(P), np.empty((3, P), dtype=np.int64)
     count, smallest = capsule_bounds(
         T, joints, ends, radii, first, second, threshold, world, bounds, index[0]
     )
@@ -197,8 +198,9 @@ def _run_self_collision(T, Jt, dJt, v, supports, F, I, fo, io, oo, f, A, out):  
     if count == 0:
         return True
     nv = Jt.shape[0]
-    distances, witnesses, terms = np.zeros(P), np.zeros((2, P, 3, 3)), np.zeros((3, P, 1))
-    J = np.zeros((P, 1, nv))
+    # scratch: the kernels write every entry they read (as into the map's own arrays on its path)
+    distances, witnesses, terms = np.empty(P), np.empty((2, P, 3, 3)), np.empty((3, P, 1))
+    J = np.empty((P, 1, nv))
     missing, tasks, closest = narrow_terms(
         T, Jt, dJt, v, supports, count, joints, first, second, joint_a, joint_b, threshold, cutoff,
         hulls, table, centres, vertices, neighbours, offsets, world, index, distances, witnesses, terms, J,

@@ -4,8 +4,8 @@ The same task as :class:`rmp.maps.GeometryPairDistance` (the exact distances bet
 link pairs, with the same Jacobian and curvature), at a fraction of the cost, in two compiled calls per step
 (one when no pair is near):
 
-1. broad phase (:func:`capsule_bounds`): one capsule per geometry (:mod:`rmp.maps.capsule_bounds`) bounds
-   the distance of every pair from below,
+1. broad phase (:func:`rmp.maps.capsule_bounds.capsule_bounds`): one capsule per geometry
+   (:mod:`rmp.maps.capsule_bounds`) bounds the distance of every pair from below,
 
        d(G_a, G_b) >= |s_a - s_b| - r_a - r_b,
 
