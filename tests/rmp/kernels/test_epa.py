@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from rmp.kernels.epa import CONVERGED, FAILED, epa_penetration
 from rmp.kernels.gjk import CONTACT, INSIDE, gjk_distance
-from tests.rmp.kernels.test_gjk import _hull, _packed, _placement
+from tests.rmp.kernels.test_gjk import _check_witnesses, _hull, _packed, _random_pair
 
 
 def _penetration(h, Ta, Tb):
@@ -41,24 +41,16 @@ def _check(h, a, Ta, b, Tb, d, out):
     want = _coal_result(a, Ta, b, Tb)
     assert d == pytest.approx(want.min_distance, abs=1e-9)
     wa, wb, n = out
-    assert np.linalg.norm(n) == pytest.approx(1.0, abs=1e-12)
     np.testing.assert_allclose(n, want.normal, atol=1e-6)
     np.testing.assert_allclose(wb - wa, d * n, atol=1e-12)
     np.testing.assert_allclose(wb - wa, want.getNearestPoint2() - want.getNearestPoint1(), atol=1e-8)
-    for g, T, w, sign in ((0, Ta, wa, 1.0), (1, Tb, wb, -1.0)):  # A's highest point on n, B's lowest
-        start, count = h.hulls[g, :2]
-        world = h.vertices[start : start + count] @ T[:3, :3].T + T[:3, 3]
-        assert sign * (n @ w) == pytest.approx(np.max(sign * (world @ n)), abs=1e-9)
+    _check_witnesses(h, Ta, Tb, d, out, plane_tol=1e-9)  # to EPA's tolerance
 
 
 @settings(max_examples=150, deadline=None)
 @given(st.integers(0, 2**32 - 1), st.integers(4, 120), st.integers(4, 120), st.floats(0.0, 0.06))
 def test_penetrations_are_coals_on_random_hulls(seed, count_a, count_b, shift):
-    rng = np.random.default_rng(seed)
-    a, _ = _hull(rng, count_a, rng.uniform(0.01, 0.1, 3))
-    b, _ = _hull(rng, count_b, rng.uniform(0.01, 0.1, 3))
-    h = _packed(a, b)
-    Ta, Tb = _placement(rng, np.zeros(3)), _placement(rng, shift * rng.normal(size=3))
+    a, b, h, Ta, Tb = _random_pair(seed, count_a, count_b, shift)
     status, result, d, out = _penetration(h, Ta, Tb)
     if status != INSIDE:
         return

@@ -64,15 +64,25 @@ def _hull(rng, count, scale):
     return coal.Convex.convexHull(list(points), False, None), points
 
 
-def _check_witnesses(h, Ta, Tb, d, out):
-    """``n . (w_b - w_a) = d``, ``|n| = 1``; ``w_a`` (``w_b``) is A's highest (B's lowest) point on ``n``."""
+def _random_pair(seed, count_a, count_b, spread):
+    """Two seeded random hulls, packed, the second placed about ``spread`` [m] from the first."""
+    rng = np.random.default_rng(seed)
+    a, _ = _hull(rng, count_a, rng.uniform(0.01, 0.1, 3))
+    b, _ = _hull(rng, count_b, rng.uniform(0.01, 0.1, 3))
+    Ta, Tb = _placement(rng, np.zeros(3)), _placement(rng, spread * rng.normal(size=3))
+    return a, b, _packed(a, b), Ta, Tb
+
+
+def _check_witnesses(h, Ta, Tb, d, out, plane_tol=1e-12):
+    """``n . (w_b - w_a) = d``, ``|n| = 1``; ``w_a`` (``w_b``) is A's highest (B's lowest) point on ``n``
+    (to ``plane_tol`` [m])."""
     wa, wb, n = out
     assert np.linalg.norm(n) == pytest.approx(1.0, abs=1e-12)
     assert n @ (wb - wa) == pytest.approx(d, abs=1e-12)
     for g, T, w, sign in ((0, Ta, wa, 1.0), (1, Tb, wb, -1.0)):
         start, count = h.hulls[g, :2]
         world = h.vertices[start : start + count] @ T[:3, :3].T + T[:3, 3]
-        assert sign * (n @ w) == pytest.approx(np.max(sign * (world @ n)), abs=1e-12)
+        assert sign * (n @ w) == pytest.approx(np.max(sign * (world @ n)), abs=plane_tol)
 
 
 @settings(max_examples=150, deadline=None)
@@ -86,11 +96,7 @@ def test_distances_are_coals_on_random_hulls(seed, count_a, count_b, gap):
     """Random hulls, random placements: SEPARATED with coal's distance (1e-8 m) and valid witnesses, or
     INSIDE or CONTACT where coal finds them touching or overlapping; the scanned support gives the same
     distance."""
-    rng = np.random.default_rng(seed)
-    a, _ = _hull(rng, count_a, rng.uniform(0.01, 0.1, 3))
-    b, _ = _hull(rng, count_b, rng.uniform(0.01, 0.1, 3))
-    h = _packed(a, b)
-    Ta, Tb = _placement(rng, np.zeros(3)), _placement(rng, gap * rng.normal(size=3))
+    a, b, h, Ta, Tb = _random_pair(seed, count_a, count_b, gap)
     status, d, out, _ = _gjk(h, Ta, Tb)
     want = _coal(a, Ta, b, Tb)
     if status == SEPARATED:
