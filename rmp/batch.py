@@ -7,10 +7,11 @@ about 1e-15), the flow's compiled program (:mod:`rmp.fused`) and the resolve, in
 (:func:`rmp.kernels.fused.batch_step`). Row ``b`` equals ``flow.step(Q[b], V[b])`` to 1e-12 (where coal
 measures a link pair, to coal's round-off: its GJK/EPA start from its previous calls).
 
-What batches: every leaf of :data:`rmp.fused.FUSED` (``Target`` on a frame, ``OrientationTarget``,
-``JointLimits``, ``Damping``, ``CSpaceTarget``, ``JointVelocityCap``, ``CollisionAvoidance`` on primitive
-obstacles, ``SelfCollisionAvoidance`` on its culled map: a state where two link polytopes touch, or two
-links of other shapes are near, is stepped on its own, through coal), the ``Deterministic`` and
+What batches: every leaf of :data:`rmp.fused_layout.FUSED` (``Target`` on a frame, ``OrientationTarget``,
+``JointLimits``, ``Damping``, ``CSpaceTarget``, ``JointVelocityCap``, ``CollisionAvoidance`` on primitives,
+meshes and point clouds (not on a user's own distance field), ``SelfCollisionAvoidance`` on its culled
+map: a state where two link polytopes touch, or two links of other shapes are near, is stepped on its own,
+through coal), the ``Deterministic`` and
 ``Constrained`` resolvers (the constrained one solves the box QP, state by state, where the free answer
 leaves the box), robots whose joints are all 1-DoF revolute or prismatic. Anything else raises
 :class:`rmp.errors.BatchError` naming it and listing what batches.

@@ -93,8 +93,9 @@ class Flow:
 
         The built-in leaves run as one compiled program (:mod:`rmp.fused`), with the same result as their
         own pullbacks, bit for bit; each of their ``last`` is computed when read. The other leaves (user
-        leaves, leaves on nodes, stochastic, mesh or cloud leaves) run their own pullback, and only they may
-        bring a distribution: the problem lists them (``Problem.samplers``) for the stochastic resolvers.
+        leaves, leaves on nodes, stochastic leaves, collision leaves with a user's own distance field) run
+        their own pullback, and only they may bring a distribution: the problem lists them
+        (``Problem.samplers``) for the stochastic resolvers.
         """
         kinematics = self.kinematics
         kinematics.compute(q, v)

@@ -1,8 +1,9 @@
 """The built-in leaves of a flow packed into one compiled program (the fast path of :class:`rmp.Flow`).
 
 :class:`Plan` splits a flow's leaves, in order, into *runs*: consecutive built-in leaves on their own maps
-(the kinds of :data:`FUSED`) become one call of :func:`rmp.kernels.fused.pullback_program`, and every other
-leaf (a user leaf, a leaf on a :class:`rmp.maps.Node`, a stochastic or mesh/cloud leaf) keeps its own
+(the kinds of :data:`rmp.fused_layout.FUSED`, packed by :mod:`rmp.fused_layout`) become one call of
+:func:`rmp.kernels.fused.pullback_program`, and every other leaf (a user leaf, a leaf on a
+:class:`rmp.maps.Node`, a stochastic leaf, a collision leaf with a user's own distance field) keeps its own
 :meth:`rmp.leaves.Leaf.pullback`. The order of the leaves, and so every sum, is unchanged: the fast path
 gives the same root RMP, bit for bit.
 
@@ -16,181 +17,25 @@ from __future__ import annotations
 import numpy as np
 
 from rmp.algebra import Pullback, solve_error
+from rmp.fused_layout import (
+    FUSED,
+    _floats,
+    _ints,
+    _obstacle_rows,
+    field_data,
+    field_headers,
+    fusible,
+    fusible_kinds,
+)
 from rmp.geometry import distance
 from rmp.kernels import fused as kernel
 from rmp.kernels import solve
-from rmp.leaves.collision import CollisionAvoidance
-from rmp.leaves.cspace import CSpaceTarget
-from rmp.leaves.damping import Damping
-from rmp.leaves.joint_limits import JointLimits
-from rmp.leaves.orientation import OrientationTarget
-from rmp.leaves.self_collision import SelfCollisionAvoidance
-from rmp.leaves.target import Target
-from rmp.leaves.velocity_cap import JointVelocityCap
 from rmp.maps.base import EDITS
-from rmp.maps.culled_distance import CulledPairDistance
-from rmp.maps.frame_axis import FrameAxes
-from rmp.maps.frame_position import FramePosition
-from rmp.maps.joints import JointLimitDistance, JointSpace
-from rmp.maps.sphere_distance import SphereObstacleDistance
 
-TARGET_GAINS = (
-    "accel_p_gain",
-    "accel_d_gain",
-    "accel_norm_eps",
-    "max_metric_scalar",
-    "min_metric_scalar",
-    "metric_alpha_length_scale",
-    "min_metric_alpha",
-    "proximity_metric_boost_scalar",
-    "proximity_metric_boost_length_scale",
-)
-LIMIT_GAINS = (
-    "accel_potential_gain",
-    "accel_potential_exploder_length_scale",
-    "accel_potential_exploder_eps",
-    "accel_damper_gain",
-    "metric_scalar",
-    "metric_length_scale",
-    "metric_exploder_eps",
-    "metric_velocity_gate_length_scale",
-)
-BARRIER_GAINS = (
-    "repulsion_gain",
-    "repulsion_std_dev",
-    "damping_gain",
-    "damping_std_dev",
-    "damping_robustness_eps",
-    "damping_velocity_gate_length_scale",
-    "metric_scalar",
-    "metric_exploder_std_dev",
-    "metric_exploder_eps",
-    "metric_modulation_radius",
-)
+__all__ = ["FUSED", "Plan", "Rebuild", "fusible", "fusible_kinds"]
 
-
-def _floats(*parts) -> np.ndarray:
-    return np.concatenate([np.asarray(part, dtype=float).reshape(-1) for part in parts])
-
-
-def _ints(*parts) -> np.ndarray:
-    return np.concatenate([np.asarray(part, dtype=np.int64).reshape(-1) for part in parts])
-
-
-def _gains(leaf, names) -> list[float]:
-    return [getattr(leaf, name) for name in names]
-
-
-def _target(leaf):
-    m = leaf.map
-    floats = _floats(leaf.weight, m._offsets[0], leaf.position, _gains(leaf, TARGET_GAINS))
-    return kernel.TARGET, floats, _ints(m._joints[0])
-
-
-def _axes(leaf):
-    m = leaf.map
-    gains = (leaf.accel_p_gain, leaf.accel_d_gain, leaf.metric_scalar)
-    return (
-        kernel.AXES,
-        _floats(leaf.weight, m._rotation, leaf.goal, gains),
-        _ints(m._joint, len(m._index), m._index),
-    )
-
-
-def _limits(leaf):
-    m = leaf.map
-    floats = _floats(leaf.weight, m.q_min, m.q_max, _gains(leaf, LIMIT_GAINS))
-    return kernel.LIMITS, floats, _ints(len(m.index), m.index)
-
-
-def _damping(leaf):
-    index = leaf.map.index
-    return (
-        kernel.DAMPING,
-        _floats(leaf.weight, leaf.accel_d_gain, leaf.metric_scalar),
-        _ints(len(index), index),
-    )
-
-
-def _cspace(leaf):
-    gains = (leaf.position_gain, leaf.damping_gain, leaf.metric_scalar, leaf.robust_position_term_thresh)
-    index = leaf.map.index
-    return (
-        kernel.CSPACE,
-        _floats(leaf.weight, leaf.posture, gains),
-        _ints(len(index), index, len(leaf.posture)),
-    )
-
-
-def _velocity_cap(leaf):
-    gains = (leaf.velocity_damping_region, leaf.damping_gain, leaf.metric_weight, leaf.metric_exploder_eps)
-    index = leaf.map.index
-    return (
-        kernel.VELOCITY_CAP,
-        _floats(leaf.weight, leaf.v_cap, gains),
-        _ints(len(index), index, len(leaf.v_cap)),
-    )
-
-
-def _collision(leaf):
-    m = leaf.map
-    obstacles = m.obstacles
-    floats = _floats(
-        leaf.weight, m.cutoff, _gains(leaf, BARRIER_GAINS), m._radii, m._offsets, obstacles.params,
-        obstacles.velocities,
-    )  # fmt: skip
-    assert len(floats) == _obstacle_rows(leaf)[1] + 3 * len(obstacles)  # the layout _obstacle_rows reads
-    ints = _ints(len(m._radii), len(obstacles), -1, m._joints, obstacles.kinds)  # -1: pair offset, set later
-    return kernel.COLLISION, floats, ints
-
-
-def _obstacle_rows(leaf) -> tuple[int, int]:
-    """Where obstacle 0's parameter row and velocity start in :func:`_collision`'s floats."""
-    spheres, count = len(leaf.map._radii), len(leaf.map.obstacles)
-    params = 2 + len(BARRIER_GAINS) + 4 * spheres  # weight, cutoff, gains, radii, offsets (3 per sphere)
-    return params, params + distance.PARAMS * count
-
-
-def _self_collision(leaf):
-    m, h = leaf.map, leaf.map.hulls
-    joints, ends, radii, first, second, threshold = m._broad[:6]
-    joint_a, joint_b, cutoff = m._narrow[3], m._narrow[4], m._narrow[6]
-    sizes = (len(joints), len(first), len(h.vertices), len(h.neighbours), h.table.shape[1])
-    floats = _floats(
-        leaf.weight, threshold, cutoff, _gains(leaf, BARRIER_GAINS), ends, radii, h.centres, h.vertices
-    )
-    ints = _ints(sizes, joints, first, second, joint_a, joint_b, h.hulls, h.table, h.neighbours, h.offsets)
-    return kernel.SELF_COLLISION, floats, ints
-
-
-#: leaf class -> (its map class, the packing function); a leaf fuses when both types match exactly
-FUSED = {
-    Target: (FramePosition, _target),
-    OrientationTarget: (FrameAxes, _axes),
-    JointLimits: (JointLimitDistance, _limits),
-    Damping: (JointSpace, _damping),
-    CSpaceTarget: (JointSpace, _cspace),
-    JointVelocityCap: (JointSpace, _velocity_cap),
-    CollisionAvoidance: (SphereObstacleDistance, _collision),
-    SelfCollisionAvoidance: (CulledPairDistance, _self_collision),
-}
-
-
-def fusible(leaf) -> bool:
-    """Whether ``leaf`` runs inside the compiled program (a built-in kind, exactly, on its own map)."""
-    entry = FUSED.get(type(leaf))
-    if entry is None or type(leaf.map) is not entry[0]:
-        return False
-    if type(leaf) is CollisionAvoidance:
-        return not leaf.map._has_fields
-    if type(leaf) is SelfCollisionAvoidance:
-        return hasattr(leaf.map, "_broad")  # bound (a flow's leaves are)
-    return True
-
-
-def fusible_kinds() -> str:
-    """The leaf classes that fuse (and batch), for error messages."""
-    return ", ".join(sorted(cls.__name__ for cls in FUSED)) + " (CollisionAvoidance on primitives)"
+#: the kinds whose entries write task pairs (and so hold a pair offset at ``ints[2]``)
+COLLISIONS = (kernel.COLLISION, kernel.FIELD_COLLISION)
 
 
 class Plan:
@@ -249,9 +94,10 @@ class Plan:
                 out = outputs
                 self._self_collisions.append((len(rows), out))
                 outputs += 3
-            if kind == kernel.COLLISION:
+            if kind in COLLISIONS:
                 leaf = self.fused[len(rows)]
-                self._obstacle_layout[id(leaf)] = (len(rows), *(fo + at for at in _obstacle_rows(leaf)))
+                if kind == kernel.COLLISION:
+                    self._obstacle_layout[id(leaf)] = (len(rows), *(fo + at for at in _obstacle_rows(leaf)))
                 ints[2] = pair_size
                 out = outputs
                 self._collisions.append((len(rows), out, pair_size, int(ints[0] * ints[1])))
@@ -260,12 +106,39 @@ class Plan:
             rows.append((kind, fo, io, out))
             fo, io = fo + len(floats), io + len(ints)
         self.program = np.array(rows, dtype=np.int64).reshape(-1, 4)
-        self.F = _floats(np.zeros(0), *(floats for _, floats, _ in self.segments))
-        self.I = _ints(np.zeros(0), *(ints for _, _, ints in self.segments))  # noqa: E741
+        data_floats, data_ints = self._place_fields(fo, io)
+        self.F = _floats(np.zeros(0), *(floats for _, floats, _ in self.segments), *data_floats)
+        self.I = _ints(np.zeros(0), *(ints for _, _, ints in self.segments), *data_ints)  # noqa: E741
         self.out = np.zeros(max(outputs, 1))
         self.pairs = np.zeros((max(pair_size, 1), 2), dtype=np.int64)
         self.packed = [self._edited(leaf) for leaf in self.fused]
         self.edits = EDITS[0]
+
+    def _place_fields(self, fo: int, io: int) -> tuple[list, list]:
+        """Place every field's data once after the segments (which end at ``fo``, ``io``).
+
+        Writes the field collision entries' headers; returns the data parts in order. Each such entry's
+        fields are remembered (``_fields``): an edit that keeps them repacks the entry in place.
+        """
+        floats, ints, placed = [], [], {}
+        self._fields = {}
+        for e, leaf in enumerate(self.fused):
+            kind, _, segment = self.segments[e]
+            if kind != kernel.FIELD_COLLISION:
+                continue
+            headers = segment[field_headers(segment)].reshape(-1, 3)
+            for g, field in enumerate(leaf.map._field_list):
+                if id(field) not in placed:
+                    field_kind, float_parts, int_parts = field_data(field)
+                    placed[id(field)] = (field_kind, fo, io)
+                    floats += float_parts
+                    ints += int_parts
+                    fo += sum(np.size(part) for part in float_parts)
+                    io += sum(np.size(part) for part in int_parts)
+                field_kind, at_float, at_int = placed[id(field)]
+                headers[g] = field_kind, at_float - self.program[e, 1], at_int - self.program[e, 2]
+            self._fields[e] = [id(field) for field in leaf.map._field_list]
+        return floats, ints
 
     def refresh(self) -> None:
         """Repack the leaves edited since the last packing (in place when their sizes stay)."""
@@ -275,12 +148,18 @@ class Plan:
             if not fusible(leaf):
                 raise Rebuild
             kind, floats, ints = FUSED[type(leaf)][1](leaf)
-            _, old_floats, old_ints = self.segments[e]
-            if len(floats) != len(old_floats) or len(ints) != len(old_ints):
+            old_kind, old_floats, old_ints = self.segments[e]
+            if kind != old_kind or len(floats) != len(old_floats) or len(ints) != len(old_ints):
                 self.pack()
                 return
-            if kind == kernel.COLLISION:
+            if kind in COLLISIONS:
                 ints[2] = old_ints[2]
+            if kind == kernel.FIELD_COLLISION:  # the same fields: their data stay where they are
+                if self._fields[e] != [id(field) for field in leaf.map._field_list]:
+                    self.pack()
+                    return
+                at = field_headers(ints)
+                ints[at] = old_ints[at]
             _, fo, io, _ = self.program[e]
             self.F[fo : fo + len(floats)] = floats
             self.I[io : io + len(ints)] = ints
@@ -292,7 +171,8 @@ class Plan:
         """Copy obstacle ``index`` of the fused collision ``leaf`` from its map into the program, in place.
 
         After :meth:`rmp.maps.SphereObstacleDistance.replace_obstacle`: the obstacle's parameter row and
-        velocity are the only floats of the leaf's segment that change (the layout of :func:`_collision`).
+        velocity are the only floats of the leaf's segment that change (the layout of
+        :func:`rmp.fused_layout._collision`).
         """
         e, params, velocities = self._obstacle_layout[id(leaf)]
         obstacles, width = leaf.map.obstacles, distance.PARAMS
@@ -357,4 +237,4 @@ class Plan:
 
 
 class Rebuild(Exception):
-    """A fused leaf can no longer fuse (its obstacles now include a mesh or a cloud): make a new plan."""
+    """A fused leaf can no longer fuse (its obstacles now include a user's own distance field): a new plan."""

@@ -232,6 +232,7 @@ def run_scenario(
     truth(setup.q0)  # its first call loads the bounds' kernel; the result is not kept
     controller = Controller(flow, dt)
     controller.reset(setup.q0)
+    flow.plan()  # packed at set-up, not in the loop (a mesh's distance grid is megabytes)
     faults = scenario.faults
     injector = FaultInjector(faults, seed)
     steps = control_steps(duration_s, dt)

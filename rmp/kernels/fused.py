@@ -19,6 +19,8 @@ the same bit for bit:
   :func:`~rmp.maps.sphere_distance.clearances` (without the task rows),
   :func:`~rmp.leaves.collision.barrier_policy`, :func:`~rmp.kernels.pullback.accumulate_spheres` (the map's
   own ``pullback_into``);
+- ``FIELD_COLLISION`` (:class:`rmp.leaves.CollisionAvoidance` with :class:`rmp.geometry.Mesh` or
+  :class:`rmp.geometry.PointCloud` obstacles among its primitives): :mod:`rmp.kernels.fields`;
 - ``SELF_COLLISION`` (:class:`rmp.leaves.SelfCollisionAvoidance` on :class:`rmp.maps.CulledPairDistance`):
   :func:`~rmp.maps.capsule_bounds.capsule_bounds`, :func:`~rmp.maps.culled_distance.narrow_terms`,
   :func:`~rmp.leaves.collision.barrier_policy`, :func:`~rmp.kernels.pullback.accumulate`. A state where a
@@ -28,10 +30,11 @@ the same bit for bit:
 
 Layout. ``program[e] = (kind, float offset, int offset, output offset)`` into the flat parameter arrays
 ``F`` (float64) and ``I`` (int64); each entry's floats start with its weight. The per-kind layouts are
-written by :mod:`rmp.fused` (one function per kind) and read by the ``_run_*`` helpers below, field by field
-in the same order. A collision entry writes ``(min clearance, its flat pair index, task count)`` to
-``out[o:o + 3]`` and its pairs to ``pairs[I[io + 2]:]``; a self-collision entry ``(smallest capsule bound,
-closest measured distance or nan, task count)`` to ``out[o:o + 3]``.
+written by :mod:`rmp.fused_layout` (one function per kind) and read by the ``_run_*`` helpers below (and
+:func:`rmp.kernels.fields.run`), field by field in the same order. A collision entry, with fields or not,
+writes ``(min clearance, its flat pair index, task count)`` to ``out[o:o + 3]`` and its pairs to
+``pairs[I[io + 2]:]``; a self-collision entry ``(smallest capsule bound, closest measured distance or nan,
+task count)`` to ``out[o:o + 3]``.
 
 Batches (:func:`batch_step`) run, per state, the joint placements, the WORLD joint Jacobian and its time
 derivative (:func:`rmp.kernels.points.chain_kinematics`, as in :class:`rmp.Kinematics`), the program and the
@@ -42,6 +45,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from rmp.geometry.distance import PARAMS as ROW
+from rmp.kernels import fields
 from rmp.kernels.jit import inline, njit
 from rmp.kernels.points import attached_points, chain_kinematics
 from rmp.kernels.pullback import accumulate, accumulate_limits, accumulate_selected, accumulate_spheres
@@ -59,9 +64,7 @@ from rmp.maps.frame_axis import frame_axes
 from rmp.maps.joints import limit_state, selected_state
 from rmp.maps.sphere_distance import clearances
 
-TARGET, AXES, LIMITS, DAMPING, CSPACE, VELOCITY_CAP, COLLISION, SELF_COLLISION = range(8)
-#: the floats of one sphere obstacle row (:data:`rmp.geometry.distance.PARAMS`)
-ROW = 15
+TARGET, AXES, LIMITS, DAMPING, CSPACE, VELOCITY_CAP, COLLISION, SELF_COLLISION, FIELD_COLLISION = range(9)
 #: :func:`batch_step`'s status of a state whose self-collision entry yields (after :mod:`rmp.kernels.solve`'s)
 YIELDED = 4
 
@@ -83,6 +86,8 @@ def pullback_program(T, Jt, dJt, q, v, supports, program, start, stop, F, I, f, 
             _run_limits(q, v, F, I, fo, io, f, A)
         elif kind == COLLISION:
             _run_collision(T, Jt, dJt, v, supports, F, I, fo, io, oo, f, A, out, pairs)
+        elif kind == FIELD_COLLISION:
+            fields.run(T, Jt, dJt, v, supports, F, I, fo, io, oo, f, A, out, pairs)
         elif kind == SELF_COLLISION:
             if not _run_self_collision(T, Jt, dJt, v, supports, F, I, fo, io, oo, f, A, out):
                 return e

@@ -9,6 +9,7 @@ import pytest
 import rmp
 from rmp.algebra import Pullback
 from rmp.fused import fusible
+from rmp.kernels import fused as kernel
 
 
 def _flow(robot, obstacles=5, **gains):
@@ -96,16 +97,17 @@ def test_edits_after_add_reach_the_compiled_program(panda):
     np.testing.assert_array_equal(fused.f, own.f)
 
 
-def test_a_mesh_obstacle_moves_the_collision_leaf_to_its_own_path(panda):
+def test_a_mesh_obstacle_changes_the_collision_entry_and_stays_in_the_program(panda):
     flow = _flow(panda)
     collision = flow.leaves[-1]
-    assert fusible(collision)
+    assert fusible(collision) and kernel.COLLISION in flow.plan().program[:, 0]
     vertices = np.array([[0.4, -0.1, 0.2], [0.4, 0.1, 0.2], [0.4, 0.0, 0.5], [0.5, 0.0, 0.3]])
     faces = np.array([[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]])
-    collision.update([rmp.Mesh(vertices, faces)])
+    collision.update([*collision.obstacles[:3], rmp.Mesh(vertices, faces)])
     q, v = _states(panda, 1, 4)
     fused = flow.pullback(q[0], v[0])
-    assert not flow.plan().complete and collision in flow.plan().general
+    assert flow.plan().complete and list(flow.plan().program[:, 0]).count(kernel.FIELD_COLLISION) == 1
+    assert kernel.COLLISION not in flow.plan().program[:, 0]
     np.testing.assert_array_equal(fused.f, _general(flow, q[0], v[0]).f)
 
 
