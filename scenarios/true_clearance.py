@@ -6,7 +6,7 @@ given); the *true* clearance measures the robot itself: every link's collision g
 simulator has it, by ``coal.distance``, every ``every`` control ticks. Obstacles become coal objects:
 
 - sphere, box, capsule, plane: ``coal.Sphere``, ``coal.Box``, ``coal.Capsule``, ``coal.Halfspace``;
-- mesh: its triangles as a ``coal.BVHModelOBBRSS`` (the exact, non-convex surface);
+- mesh: its triangles as a ``coal.BVHModelOBBRSS`` (the exact, non-convex surface), one per connected piece;
 - point cloud: the convex hull of its points, grown by nothing (what MuJoCo collides too).
 
 With a depth camera the world keeps its true obstacles, so this is the clearance the camera's cloud did or
@@ -57,16 +57,32 @@ def coal_obstacle(obstacle) -> tuple[coal.CollisionGeometry, coal.Transform3s]:
     if isinstance(obstacle, Plane):
         return coal.Halfspace(np.asarray(obstacle.normal, float), float(obstacle.offset)), coal.Transform3s()
     if isinstance(obstacle, Mesh):
-        bvh = coal.BVHModelOBBRSS()
-        bvh.beginModel(len(obstacle.faces), len(obstacle.vertices))
-        bvh.addVertices(np.asarray(obstacle.vertices, float))
-        bvh.addTriangles(np.asarray(obstacle.faces, dtype=np.int64))
-        bvh.endModel()
-        return bvh, coal.Transform3s()
+        return _triangles(obstacle.vertices, obstacle.faces), coal.Transform3s()
     if isinstance(obstacle, PointCloud):
         points = [np.asarray(p, float) for p in obstacle.points]
         return coal.Convex.convexHull(points, False, None), coal.Transform3s()
     raise TypeError(f"no coal geometry for a {type(obstacle).__name__}")
+
+
+def _triangles(vertices, faces) -> coal.BVHModelOBBRSS:
+    bvh = coal.BVHModelOBBRSS()
+    bvh.beginModel(len(faces), len(vertices))
+    bvh.addVertices(np.asarray(vertices, float))
+    bvh.addTriangles(np.asarray(faces, dtype=np.int64))
+    bvh.endModel()
+    return bvh
+
+
+def coal_pieces(obstacle) -> list[tuple[coal.CollisionGeometry, coal.Transform3s]]:
+    """An obstacle's coal geometries: one per connected piece of a mesh, else :func:`coal_obstacle`'s one.
+
+    The distance to a mesh is the smallest over its pieces (:meth:`rmp.geometry.Mesh.components`, e.g. a
+    shelf's boards); apart, each piece has its own bounding capsule, so far pieces are skipped, and a
+    smaller tree.
+    """
+    if isinstance(obstacle, Mesh):
+        return [(_triangles(v, f), coal.Transform3s()) for v, f in obstacle.components()]
+    return [coal_obstacle(obstacle)]
 
 
 class TrueClearance:
@@ -84,7 +100,8 @@ class TrueClearance:
         objects = self._geometry.geometryObjects
         self._links = [g.geometry for g in objects]
         self._placed = list(self._gdata.oMg)  # the links' world placements: live references into the data
-        self._obstacles = [coal_obstacle(ob) for ob in obstacles]
+        pieces = [coal_pieces(ob) for ob in obstacles]  # obstacle i is row i; a mesh's other pieces follow
+        self._obstacles = [first for first, *_ in pieces] + [more for _, *rest in pieces for more in rest]
         self._request, self._result = coal.DistanceRequest(), coal.DistanceResult()
         self._kinematics = Kinematics(self._model)
         self._zero = np.zeros(self._model.nv)

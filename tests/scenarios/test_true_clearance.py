@@ -63,3 +63,34 @@ def test_moved_obstacles_give_the_clearance_of_a_fresh_measure(robot_name):
         truth.move(index, obstacles[index])
         q = random_state(robot, rng)[0]
         assert truth(q) == pytest.approx(TrueClearance(robot, obstacles)(q), abs=1e-12)
+
+
+@pytest.mark.parametrize("robot_name", ["panda", "ur5 by path"])
+def test_a_mesh_apart_in_its_pieces_gives_the_distance_to_the_whole_mesh(robot_name):
+    import coal
+    import pinocchio as pin
+
+    from robots.paths import share_dir
+    from scenarios.true_clearance import coal_obstacle, coal_pieces
+    from tests.robots.conftest import load_quietly, ur5_urdf
+
+    if robot_name == "panda":
+        robot = load_robot(robot_name)
+    else:
+        robot = load_quietly(ur5_urdf(), ee_frame="tool0", package_dirs=[share_dir()])
+    shelf = _obstacles()[2]
+    assert len(coal_pieces(shelf)) == len(shelf.components()) > 1
+    truth = TrueClearance(robot, [shelf])
+    whole, where = coal_obstacle(shelf)
+    data, gdata = pin.Data(robot.model), pin.GeometryData(robot.collision_model)
+    links = [g.geometry for g in robot.collision_model.geometryObjects]
+    rng = np.random.default_rng(8)
+    for _ in range(10):
+        q = random_state(robot, rng)[0]
+        pin.updateGeometryPlacements(robot.model, data, robot.collision_model, gdata, q)
+        request = coal.DistanceRequest()
+        exact = min(
+            coal.distance(link, placed, whole, where, request, coal.DistanceResult())
+            for link, placed in zip(links, gdata.oMg, strict=True)
+        )
+        assert truth(q) == pytest.approx(exact, abs=1e-9)
