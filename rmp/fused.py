@@ -19,13 +19,13 @@ import numpy as np
 from rmp.algebra import Pullback, solve_error
 from rmp.fused_layout import (
     FUSED,
-    _floats,
-    _ints,
-    _obstacle_rows,
     field_data,
     field_headers,
+    flat_floats,
+    flat_ints,
     fusible,
     fusible_kinds,
+    obstacle_rows,
 )
 from rmp.geometry import distance
 from rmp.kernels import fused as kernel
@@ -97,7 +97,7 @@ class Plan:
             if kind in COLLISIONS:
                 leaf = self.fused[len(rows)]
                 if kind == kernel.COLLISION:
-                    self._obstacle_layout[id(leaf)] = (len(rows), *(fo + at for at in _obstacle_rows(leaf)))
+                    self._obstacle_layout[id(leaf)] = (len(rows), *(fo + at for at in obstacle_rows(leaf)))
                 ints[2] = pair_size
                 out = outputs
                 self._collisions.append((len(rows), out, pair_size, int(ints[0] * ints[1])))
@@ -107,8 +107,8 @@ class Plan:
             fo, io = fo + len(floats), io + len(ints)
         self.program = np.array(rows, dtype=np.int64).reshape(-1, 4)
         data_floats, data_ints = self._place_fields(fo, io)
-        self.F = _floats(np.zeros(0), *(floats for _, floats, _ in self.segments), *data_floats)
-        self.I = _ints(np.zeros(0), *(ints for _, _, ints in self.segments), *data_ints)  # noqa: E741
+        self.F = flat_floats(np.zeros(0), *(floats for _, floats, _ in self.segments), *data_floats)
+        self.I = flat_ints(np.zeros(0), *(ints for _, _, ints in self.segments), *data_ints)  # noqa: E741
         self.out = np.zeros(max(outputs, 1))
         self.pairs = np.zeros((max(pair_size, 1), 2), dtype=np.int64)
         self.packed = [self._edited(leaf) for leaf in self.fused]

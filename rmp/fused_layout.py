@@ -63,11 +63,13 @@ BARRIER_GAINS = (
 )
 
 
-def _floats(*parts) -> np.ndarray:
+def flat_floats(*parts) -> np.ndarray:
+    """The parts (arrays, numbers) flattened into one float64 array."""
     return np.concatenate([np.asarray(part, dtype=float).reshape(-1) for part in parts])
 
 
-def _ints(*parts) -> np.ndarray:
+def flat_ints(*parts) -> np.ndarray:
+    """The parts (arrays, numbers) flattened into one int64 array."""
     return np.concatenate([np.asarray(part, dtype=np.int64).reshape(-1) for part in parts])
 
 
@@ -77,8 +79,8 @@ def _gains(leaf, names) -> list[float]:
 
 def _target(leaf):
     m = leaf.map
-    floats = _floats(leaf.weight, m._offsets[0], leaf.position, _gains(leaf, TARGET_GAINS))
-    return kernel.TARGET, floats, _ints(m._joints[0])
+    floats = flat_floats(leaf.weight, m._offsets[0], leaf.position, _gains(leaf, TARGET_GAINS))
+    return kernel.TARGET, floats, flat_ints(m._joints[0])
 
 
 def _axes(leaf):
@@ -86,44 +88,40 @@ def _axes(leaf):
     gains = (leaf.accel_p_gain, leaf.accel_d_gain, leaf.metric_scalar)
     return (
         kernel.AXES,
-        _floats(leaf.weight, m._rotation, leaf.goal, gains),
-        _ints(m._joint, len(m._index), m._index),
+        flat_floats(leaf.weight, m._rotation, leaf.goal, gains),
+        flat_ints(m._joint, len(m._index), m._index),
     )
 
 
 def _limits(leaf):
     m = leaf.map
-    floats = _floats(leaf.weight, m.q_min, m.q_max, _gains(leaf, LIMIT_GAINS))
-    return kernel.LIMITS, floats, _ints(len(m.index), m.index)
+    floats = flat_floats(leaf.weight, m.q_min, m.q_max, _gains(leaf, LIMIT_GAINS))
+    return kernel.LIMITS, floats, flat_ints(len(m.index), m.index)
 
 
 def _damping(leaf):
     index = leaf.map.index
     return (
         kernel.DAMPING,
-        _floats(leaf.weight, leaf.accel_d_gain, leaf.metric_scalar),
-        _ints(len(index), index),
+        flat_floats(leaf.weight, leaf.accel_d_gain, leaf.metric_scalar),
+        flat_ints(len(index), index),
     )
 
 
 def _cspace(leaf):
     gains = (leaf.position_gain, leaf.damping_gain, leaf.metric_scalar, leaf.robust_position_term_thresh)
-    index = leaf.map.index
-    return (
-        kernel.CSPACE,
-        _floats(leaf.weight, leaf.posture, gains),
-        _ints(len(index), index, len(leaf.posture)),
-    )
+    return _joint_vector(kernel.CSPACE, leaf, leaf.posture, gains)
 
 
 def _velocity_cap(leaf):
     gains = (leaf.velocity_damping_region, leaf.damping_gain, leaf.metric_weight, leaf.metric_exploder_eps)
+    return _joint_vector(kernel.VELOCITY_CAP, leaf, leaf.v_cap, gains)
+
+
+def _joint_vector(kind: int, leaf, vector, gains):
+    """A joint-space leaf with a per-joint vector (a posture, velocity caps) and four gains."""
     index = leaf.map.index
-    return (
-        kernel.VELOCITY_CAP,
-        _floats(leaf.weight, leaf.v_cap, gains),
-        _ints(len(index), index, len(leaf.v_cap)),
-    )
+    return kind, flat_floats(leaf.weight, vector, gains), flat_ints(len(index), index, len(vector))
 
 
 def _collision(leaf):
@@ -132,15 +130,17 @@ def _collision(leaf):
         return _field_collision(leaf)
     obstacles = m.obstacles
     floats = _sphere_floats(leaf)
-    assert len(floats) == _obstacle_rows(leaf)[1] + 3 * len(obstacles)  # the layout _obstacle_rows reads
-    ints = _ints(len(m._radii), len(obstacles), -1, m._joints, obstacles.kinds)  # -1: pair offset, set later
+    assert len(floats) == obstacle_rows(leaf)[1] + 3 * len(obstacles)  # the layout obstacle_rows reads
+    ints = flat_ints(
+        len(m._radii), len(obstacles), -1, m._joints, obstacles.kinds
+    )  # -1: pair offset, set later
     return kernel.COLLISION, floats, ints
 
 
 def _sphere_floats(leaf) -> np.ndarray:
     m = leaf.map
     obstacles = m.obstacles
-    return _floats(
+    return flat_floats(
         leaf.weight, m.cutoff, _gains(leaf, BARRIER_GAINS), m._radii, m._offsets, obstacles.params,
         obstacles.velocities,
     )  # fmt: skip
@@ -158,7 +158,7 @@ def _field_collision(leaf):
     m = leaf.map
     S, primitives, count = len(m._radii), m.obstacles, len(m._field_list)
     sizes = (S, len(m.all_obstacles), -1, len(primitives), count)  # -1: pair offset, set later
-    ints = _ints(
+    ints = flat_ints(
         sizes, m._joints, primitives.kinds, m._primitive_index, m._field_index, np.full(3 * count, -1)
     )
     return kernel.FIELD_COLLISION, _sphere_floats(leaf), ints
@@ -182,7 +182,7 @@ def field_data(field) -> tuple[int, list, list]:
     return fields.CLOUD, floats, [field.shape, len(field.points), field._start, field._candidate]
 
 
-def _obstacle_rows(leaf) -> tuple[int, int]:
+def obstacle_rows(leaf) -> tuple[int, int]:
     """Where obstacle 0's parameter row and velocity start in :func:`_collision`'s floats."""
     spheres, count = len(leaf.map._radii), len(leaf.map.obstacles)
     params = 2 + len(BARRIER_GAINS) + 4 * spheres  # weight, cutoff, gains, radii, offsets (3 per sphere)
@@ -194,10 +194,12 @@ def _self_collision(leaf):
     joints, ends, radii, first, second, threshold = m._broad[:6]
     joint_a, joint_b, cutoff = m._narrow[3], m._narrow[4], m._narrow[6]
     sizes = (len(joints), len(first), len(h.vertices), len(h.neighbours), h.table.shape[1])
-    floats = _floats(
+    floats = flat_floats(
         leaf.weight, threshold, cutoff, _gains(leaf, BARRIER_GAINS), ends, radii, h.centres, h.vertices
     )
-    ints = _ints(sizes, joints, first, second, joint_a, joint_b, h.hulls, h.table, h.neighbours, h.offsets)
+    ints = flat_ints(
+        sizes, joints, first, second, joint_a, joint_b, h.hulls, h.table, h.neighbours, h.offsets
+    )
     return kernel.SELF_COLLISION, floats, ints
 
 
