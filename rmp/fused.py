@@ -85,6 +85,10 @@ class Plan:
     def pack(self) -> None:
         """Pack every fused leaf's current parameters into the program's arrays."""
         self.segments = [FUSED[type(leaf)][1](leaf) for leaf in self.fused]
+        self._lay_out()
+
+    def _lay_out(self) -> None:
+        """Lay the segments (and the fields' data) out into the program and its arrays."""
         rows, fo, io, outputs, pair_size = [], 0, 0, 0, 0
         self._collisions, self._self_collisions = [], []
         self._obstacle_layout: dict[int, tuple[int, int, int]] = {}  # id(leaf) -> (entry, params, velocities)
@@ -141,7 +145,12 @@ class Plan:
         return floats, ints
 
     def refresh(self) -> None:
-        """Repack the leaves edited since the last packing (in place when their sizes stay)."""
+        """Repack the leaves edited since the last packing.
+
+        In place when a leaf's sizes (and fields) stay; otherwise its new segment and the others' as they
+        are are laid out afresh (a new cloud frame costs its own segment and the copies, not every packer).
+        """
+        lay_out = False
         for e, leaf in enumerate(self.fused):
             if self._edited(leaf) == self.packed[e]:
                 continue
@@ -149,22 +158,23 @@ class Plan:
                 raise Rebuild
             kind, floats, ints = FUSED[type(leaf)][1](leaf)
             old_kind, old_floats, old_ints = self.segments[e]
+            self.segments[e], self.packed[e] = (kind, floats, ints), self._edited(leaf)
             if kind != old_kind or len(floats) != len(old_floats) or len(ints) != len(old_ints):
-                self.pack()
-                return
+                lay_out = True
+            elif kind == kernel.FIELD_COLLISION and self._fields[e] != [id(g) for g in leaf.map._field_list]:
+                lay_out = True  # other fields: their data go where the old ones were
+            if lay_out:
+                continue
             if kind in COLLISIONS:
                 ints[2] = old_ints[2]
             if kind == kernel.FIELD_COLLISION:  # the same fields: their data stay where they are
-                if self._fields[e] != [id(field) for field in leaf.map._field_list]:
-                    self.pack()
-                    return
                 at = field_headers(ints)
                 ints[at] = old_ints[at]
             _, fo, io, _ = self.program[e]
             self.F[fo : fo + len(floats)] = floats
             self.I[io : io + len(ints)] = ints
-            self.segments[e] = (kind, floats, ints)
-            self.packed[e] = self._edited(leaf)
+        if lay_out:
+            self._lay_out()
         self.edits = EDITS[0]
 
     def moved(self, leaf, index: int) -> None:

@@ -111,9 +111,12 @@ def test_a_new_cloud_frame_repacks_and_is_the_one_queried(panda, shelf, cloud):
     flow.step(q[0], v[0])
     near = rmp.PointCloud(box_surface_points(3000, center=[0.3, -0.25, 0.3]) + [0.0, 0.1, 0.05])
     before = collision.map.pairs, collision.last.task.x.copy()
+    flow.leaves[1].metric_scalar = 600.0  # edits before and after the re-laid leaf, in the same refresh
     collision.update([near, shelf])
+    flow.leaves[3].accel_d_gain = 12.0
     flow.step(q[0], v[0])
     reference = _flow(panda, [near, shelf])
+    reference.leaves[1].metric_scalar, reference.leaves[3].accel_d_gain = 600.0, 12.0
     np.testing.assert_array_equal(flow.pullback(q[0], v[0]).M, _general(reference, q[0], v[0]).M)
     mine = reference.leaves[2]
     assert collision.last_min_distance == mine.last_min_distance
