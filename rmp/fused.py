@@ -100,8 +100,7 @@ class Plan:
                 outputs += 3
             if kind in COLLISIONS:
                 leaf = self.fused[len(rows)]
-                if kind == kernel.COLLISION:
-                    self._obstacle_layout[id(leaf)] = (len(rows), *(fo + at for at in obstacle_rows(leaf)))
+                self._obstacle_layout[id(leaf)] = (len(rows), *(fo + at for at in obstacle_rows(leaf)))
                 ints[2] = pair_size
                 out = outputs
                 self._collisions.append((len(rows), out, pair_size, int(ints[0] * ints[1])))
@@ -180,14 +179,14 @@ class Plan:
     def moved(self, leaf, index: int) -> None:
         """Copy obstacle ``index`` of the fused collision ``leaf`` from its map into the program, in place.
 
-        After :meth:`rmp.maps.SphereObstacleDistance.replace_obstacle`: the obstacle's parameter row and
-        velocity are the only floats of the leaf's segment that change (the layout of
-        :func:`rmp.fused_layout._collision`).
+        After :meth:`rmp.maps.SphereObstacleDistance.replace_obstacle` (``index`` among all the obstacles,
+        a primitive): its parameter row and velocity are the only floats of the leaf's segment that change
+        (the layout of :func:`rmp.fused_layout._collision`, with fields or not).
         """
         e, params, velocities = self._obstacle_layout[id(leaf)]
-        obstacles, width = leaf.map.obstacles, distance.PARAMS
-        p, v = params + width * index, velocities + 3 * index
-        row, velocity = obstacles.params[index], obstacles.velocities[index]
+        obstacles, width, at = leaf.map.obstacles, distance.PARAMS, leaf.map.primitive_row(index)
+        p, v = params + width * at, velocities + 3 * at
+        row, velocity = obstacles.params[at], obstacles.velocities[at]
         self.F[p : p + width], self.F[v : v + 3] = row, velocity
         fo, segment = self.program[e, 1], self.segments[e][1]  # the segment's copy too
         segment[p - fo : p - fo + width], segment[v - fo : v - fo + 3] = row, velocity

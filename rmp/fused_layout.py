@@ -183,7 +183,7 @@ def field_data(field) -> tuple[int, list, list]:
 
 
 def obstacle_rows(leaf) -> tuple[int, int]:
-    """Where obstacle 0's parameter row and velocity start in :func:`_collision`'s floats."""
+    """Where primitive 0's parameter row and velocity start in :func:`_collision`'s floats (either kind)."""
     spheres, count = len(leaf.map._radii), len(leaf.map.obstacles)
     params = 2 + len(BARRIER_GAINS) + 4 * spheres  # weight, cutoff, gains, radii, offsets (3 per sphere)
     return params, params + distance.PARAMS * count

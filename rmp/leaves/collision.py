@@ -128,9 +128,9 @@ class CollisionAvoidance(DistancePolicy):
         """Replace obstacle ``index`` by ``obstacle``, typically ``leaf.obstacles[index].moved(p, v)``.
 
         The same as :meth:`update` with the list that has ``obstacle`` at ``index``, and the same steps bit
-        for bit, but for a primitive of the same kind among primitives it writes one packed row in place (in
-        the flow's compiled program too) instead of repacking every obstacle: how to move tracked obstacles
-        at the control rate.
+        for bit, but for a primitive replaced by one of the same kind (meshes and clouds may be among the
+        others) it writes one packed row in place (in the flow's compiled program too) instead of repacking
+        every obstacle: how to move tracked obstacles at the control rate.
 
         Raises:
             rmp.errors.InvalidGain: if ``index`` is not an obstacle's index (the message gives the range).

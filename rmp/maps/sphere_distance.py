@@ -74,14 +74,22 @@ class SphereObstacleDistance:
         copies the obstacle into a compiled program that holds it (:meth:`rmp.fused.Plan.moved`).
 
         Returns:
-            Whether it was done (``False``, nothing changed: meshes or clouds are among the obstacles,
+            Whether it was done (``False``, nothing changed: obstacle ``index`` is a mesh or a cloud,
             ``index`` is out of range or the kinds differ).
 
         """
-        if self._has_fields or not self.obstacles.replace(index, obstacle):
+        row = self.primitive_row(index)
+        if row is None or not self.obstacles.replace(row, obstacle):
             return False
         self.all_obstacles[index] = obstacle
         return True
+
+    def primitive_row(self, index: int) -> int | None:
+        """The row of obstacle ``index`` among the primitives (``obstacles``); ``None`` for a field."""
+        if not self._has_fields:
+            return index
+        rows = np.flatnonzero(self._primitive_index == index)
+        return int(rows[0]) if len(rows) else None
 
     def bind(self, kinematics: Kinematics) -> None:
         """Attach the sphere centres to their parent joints."""

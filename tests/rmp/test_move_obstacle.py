@@ -107,16 +107,30 @@ def test_a_bad_index_names_the_valid_ones(panda):
         leaf.move_obstacle(4, rmp.Sphere([0.0, 0.0, 1.0], 0.1))
 
 
-def test_with_a_mesh_among_the_obstacles_the_move_takes_the_full_update(panda):
+def test_with_a_mesh_and_a_cloud_among_the_obstacles_a_primitive_still_moves_in_place(panda):
+    from scenarios.world_bench import box_surface_points
+
     vertices = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float) * 0.1
     faces = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
     tetrahedron = rmp.Mesh(vertices, faces, position=[0.5, -0.3, 0.2])
-    obstacles = [*_obstacles(), tetrahedron]
+    cloud = rmp.PointCloud(box_surface_points(500, center=[0.3, 0.3, 0.5], half=[0.03, 0.03, 0.03]))
+    obstacles = [tetrahedron, *_obstacles()[:2], cloud, *_obstacles()[2:]]
     flow, leaf = _flow(panda, rmp.Deterministic(), obstacles)
     q, v = panda.home.copy(), np.full(panda.nv, 0.1)
     flow.step(q, v)
-    ball = obstacles[0].moved([0.4, 0.1, 0.5], [0.1, 0.0, 0.0])
-    leaf.move_obstacle(0, ball)
-    reference, _ = _flow(panda, rmp.Deterministic(), [ball, *obstacles[1:]])
+    plan, F = flow.plan(), flow.plan().F
+    for index in (1, 2, 4, 5):  # every primitive: rows 0..3 among the primitives
+        obstacles[index] = obstacles[index].moved(
+            obstacles[index].position + [0.02, -0.01, 0.03], [0.1, 0, 0]
+        )
+        leaf.move_obstacle(index, obstacles[index])
+        assert flow.plan() is plan and plan.F is F  # one row rewritten, nothing repacked
+        reference, _ = _flow(panda, rmp.Deterministic(), obstacles)
+        np.testing.assert_array_equal(flow.step(q, v), reference.step(q, v))
+    assert leaf.obstacles[1] is obstacles[1] and leaf.obstacles[0] is tetrahedron
+    near = rmp.PointCloud(cloud.points + [0.0, 0.0, -0.05])
+    leaf.move_obstacle(3, near)  # a cloud takes the full update
+    assert flow.plan().F is not F and leaf.obstacles[3] is near
+    obstacles[3] = near
+    reference, _ = _flow(panda, rmp.Deterministic(), obstacles)
     np.testing.assert_array_equal(flow.step(q, v), reference.step(q, v))
-    assert leaf.obstacles[0] is ball and leaf.obstacles[-1] is tetrahedron
