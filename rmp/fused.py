@@ -140,7 +140,7 @@ class Plan:
                     io += sum(np.size(part) for part in int_parts)
                 field_kind, at_float, at_int = placed[id(field)]
                 headers[g] = field_kind, at_float - self.program[e, 1], at_int - self.program[e, 2]
-            self._fields[e] = [id(field) for field in leaf.map._field_list]
+            self._fields[e] = list(leaf.map._field_list)  # the objects: a freed one's id may come back
         return floats, ints
 
     def refresh(self) -> None:
@@ -160,7 +160,7 @@ class Plan:
             self.segments[e], self.packed[e] = (kind, floats, ints), self._edited(leaf)
             if kind != old_kind or len(floats) != len(old_floats) or len(ints) != len(old_ints):
                 lay_out = True
-            elif kind == kernel.FIELD_COLLISION and self._fields[e] != [id(g) for g in leaf.map._field_list]:
+            elif kind == kernel.FIELD_COLLISION and not _same(self._fields[e], leaf.map._field_list):
                 lay_out = True  # other fields: their data go where the old ones were
             if lay_out:
                 continue
@@ -243,6 +243,11 @@ class Plan:
             if e not in yielded:
                 self.fused[e].map.fused_result(self.out[o : o + 3], kinematics)
         self.stamp, self.q, self.v = kinematics.stamp, kinematics.q, kinematics.v
+
+
+def _same(these: list, those: list) -> bool:
+    """Whether two lists hold the same objects, in order."""
+    return len(these) == len(those) and all(a is b for a, b in zip(these, those, strict=True))
 
 
 class Rebuild(Exception):

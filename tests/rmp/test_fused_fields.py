@@ -161,3 +161,20 @@ def test_batches_take_meshes_and_clouds(panda, shelf, cloud):
     batch = flow.step_batch(Q, V)
     single = np.array([flow.step(q, v) for q, v in zip(Q, V, strict=True)])
     np.testing.assert_allclose(batch, single, rtol=0.0, atol=1e-12)
+
+
+def test_a_cloud_swapped_in_two_updates_between_steps_is_the_one_queried(panda):
+    """Two updates between steps (no cloud, then a new one of the same sizes): the new one is laid out."""
+    box = rmp.Box([0.2, 0.35, 0.2], [0.05, 0.05, 0.1])
+    points = box_surface_points(2000, center=[0.3, -0.25, 0.3])
+    flow = _flow(panda, [box, rmp.PointCloud(points)])
+    collision = flow.leaves[2]
+    q, v = _states(panda, 1, 7)
+    flow.step(q[0], v[0])
+    for shift in (0.05, 0.1, 0.15):
+        F = flow.plan().F
+        collision.update([box])
+        collision.update([box, rmp.PointCloud(points + [0.0, shift, 0.0])])  # the same sizes
+        reference = _flow(panda, collision.obstacles)
+        np.testing.assert_array_equal(flow.step(q[0], v[0]), reference.step(q[0], v[0]))
+        assert flow.plan().F is not F
