@@ -54,7 +54,7 @@ class SphereObstacleDistance:
         self._edited = edited()
         fields = [i for i, ob in enumerate(obstacles) if is_field(ob)]
         self.all_obstacles = obstacles
-        self._fields = None
+        self._fields, self._field_list = None, []  # no field kept alive once gone
         if fields:
             self._primitive_index = np.array([i for i in range(len(obstacles)) if i not in set(fields)])
             self._field_list = [obstacles[i] for i in fields]
