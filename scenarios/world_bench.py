@@ -8,8 +8,9 @@ given three ways:
   (``obstacles`` column: N);
 - ``reach_mesh``: as a closed triangle mesh, each face split into a k x k grid, about 1k and 10k triangles
   (``obstacles`` column: the triangle count; its distance grid is built before timing);
-- ``cloud_update``: building the next 100k-point frame and handing it to the leaf, ``PointCloud(points)`` +
-  ``leaf.update([cloud])`` (time per frame, not per step).
+- ``cloud_update``: building the next 100k-point frame, handing it to the leaf and the first step with it,
+  ``PointCloud(points)`` + ``leaf.update([cloud])`` + ``flow.step`` (time per frame; the step lays the
+  flow's compiled program out with the new cloud).
 """
 
 from __future__ import annotations
@@ -88,5 +89,10 @@ def run(
     flow.add(leaf)
     flow.step(qs[0], vs[0])
     updates = max(calls // 100, 5)
-    stats = time_calls(lambda i: leaf.update([rmp.PointCloud(frames[i % 4])]), updates, warmup=2)
+
+    def frame(i: int) -> None:  # the step lays the program out with the new cloud: part of a frame's cost
+        leaf.update([rmp.PointCloud(frames[i % 4])])
+        flow.step(qs[0], vs[0])
+
+    stats = time_calls(frame, updates, warmup=2)
     yield row("cloud_update", "deterministic", UPDATE_SIZE, *stats)
