@@ -153,7 +153,8 @@ def _field_collision(leaf):
     (fields included), the pair offset, the primitive and field counts, the spheres' joints, the primitives'
     kinds and indices among all obstacles, the fields' indices, and a ``(kind, float start, int start)``
     header per field, relative to the entry's offsets (:func:`field_headers`). The fields' data
-    (:func:`field_data`) are placed, and the headers written, by :meth:`rmp.fused.Plan.pack`.
+    (:func:`field_data`) are placed, and the headers written, when :class:`rmp.fused.Plan` lays the program
+    out.
     """
     m = leaf.map
     S, primitives, count = len(m._radii), m.obstacles, len(m._field_list)

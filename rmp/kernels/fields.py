@@ -14,8 +14,9 @@ bits as :class:`rmp.leaves.CollisionAvoidance`'s own path:
 4. the smallest clearance over every pair: the fields' first, a primitive's where it is strictly smaller.
 
 The layout is written by :func:`rmp.fused_layout._field_collision` and read here field by field in the same
-order. Each field's data (:func:`rmp.fused_layout.field_data`) is placed once, after every entry, by
-:meth:`rmp.fused.Plan.pack`; an entry's header gives its kind and offsets.
+order (the floats' head by :func:`rmp.kernels.sphere_head.sphere_head`, as for ``COLLISION``). Each field's
+data (:func:`rmp.fused_layout.field_data`) is placed once, after every entry, when the plan lays the
+program out; an entry's header gives its kind and offsets.
 """
 
 from __future__ import annotations
@@ -23,10 +24,10 @@ from __future__ import annotations
 import numpy as np
 
 from rmp.geometry import cloud_kernels, sdf_kernels
-from rmp.geometry.distance import PARAMS as ROW
 from rmp.kernels.jit import inline
 from rmp.kernels.points import attached_positions
 from rmp.kernels.pullback import accumulate
+from rmp.kernels.sphere_head import sphere_head
 from rmp.leaves.collision import barrier_policy
 from rmp.maps.field_distance import field_rows
 from rmp.maps.sphere_distance import clearances
@@ -83,11 +84,7 @@ def run(T, Jt, dJt, v, supports, F, I, fo, io, oo, f, A, out, pairs):  # noqa: E
     joints, kinds = I[i : i + S], I[i + S : i + S + O]
     primitive, index = I[i + S + O : i + S + 2 * O], I[i + S + 2 * O : i + S + 2 * O + G]
     headers = I[i + S + 2 * O + G : i + S + 2 * O + 4 * G].reshape(G, 3)
-    cutoff, p, r = F[fo + 1], F[fo + 2 : fo + 12], fo + 12
-    radii, offsets = F[r : r + S], F[r + S : r + 4 * S].reshape(S, 3)
-    r += 4 * S
-    params = F[r : r + ROW * O].reshape(O, ROW)
-    velocities = F[r + ROW * O : r + (ROW + 3) * O].reshape(O, 3)
+    cutoff, p, radii, offsets, params, velocities = sphere_head(F, fo, S, O)
     mine = pairs[start : start + S * total]
     centers = attached_positions(T, joints, offsets)
     phi, n, k, t = np.empty((G, S)), np.empty((G, S, 3)), np.empty((G, S)), np.zeros((G, S, 3))

@@ -45,12 +45,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from rmp.geometry.distance import PARAMS as ROW
 from rmp.kernels import fields
 from rmp.kernels.jit import inline, njit
 from rmp.kernels.points import attached_points, chain_kinematics
 from rmp.kernels.pullback import accumulate, accumulate_limits, accumulate_selected, accumulate_spheres
 from rmp.kernels.solve import regularized_cholesky_solve
+from rmp.kernels.sphere_head import sphere_head
 from rmp.leaves.collision import barrier_policy
 from rmp.leaves.cspace import posture_policy
 from rmp.leaves.damping import damping_policy
@@ -159,13 +159,7 @@ def _run_collision(T, Jt, dJt, v, supports, F, I, fo, io, oo, f, A, out, pairs):
         out[oo], out[oo + 1], out[oo + 2] = np.inf, -1.0, 0.0
         return
     joints, kinds = I[io + 3 : io + 3 + S], I[io + 3 + S : io + 3 + S + O]
-    cutoff = F[fo + 1]
-    p = F[fo + 2 : fo + 12]
-    r = fo + 12
-    radii, offsets = F[r : r + S], F[r + S : r + 4 * S].reshape(S, 3)
-    r += 4 * S
-    params = F[r : r + ROW * O].reshape(O, ROW)
-    velocities = F[r + ROW * O : r + (ROW + 3) * O].reshape(O, 3)
+    cutoff, p, radii, offsets, params, velocities = sphere_head(F, fo, S, O)
     start = I[io + 2]
     mine = pairs[start : start + S * O]
     x, xd, _, jdv, best, flat, normals, centers = clearances(
