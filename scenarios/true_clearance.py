@@ -128,6 +128,7 @@ class TrueClearance:
         self._world = np.zeros((L + O, 2, 3))
         self._bounds = np.zeros(len(pairs))
         self._candidates = np.zeros(len(pairs), dtype=np.int64)
+        self._moves: dict = {}  # obstacle index -> its last moved primitive, placed at the next call
 
     def _place(self, index: int) -> None:
         """Put obstacle ``index``'s bounding capsule at its current placement (world frame)."""
@@ -142,15 +143,25 @@ class TrueClearance:
         self._radii[row] = r
 
     def move(self, index: int, obstacle) -> None:
-        """Pose obstacle ``index`` like ``obstacle`` (a moved primitive; the shape stays)."""
-        if isinstance(obstacle, Plane):  # a half-space is built in world coordinates: a new one
-            self._obstacles[index] = coal_obstacle(obstacle)
-        else:  # this object's own placement, set in place to coal_placement(obstacle)
-            position, rotation = obstacle_pose(obstacle)
-            placement = self._obstacles[index][1]
-            placement.setRotation(np.asarray(rotation, float))
-            placement.setTranslation(np.asarray(position, float))
-        self._place(index)
+        """Pose obstacle ``index`` like ``obstacle`` (a moved primitive; the shape stays).
+
+        The pose is taken at the next call: a runner that moves an obstacle every control tick and measures
+        every tenth pays for one placement per measurement, and the distances are those of the last pose.
+        """
+        self._moves[index] = obstacle
+
+    def _apply_moves(self) -> None:
+        """Place every obstacle moved since the last call at its last pose."""
+        for index, obstacle in self._moves.items():
+            if isinstance(obstacle, Plane):  # a half-space is built in world coordinates: a new one
+                self._obstacles[index] = coal_obstacle(obstacle)
+            else:  # this object's own placement, set in place to coal_placement(obstacle)
+                position, rotation = obstacle_pose(obstacle)
+                placement = self._obstacles[index][1]
+                placement.setRotation(np.asarray(rotation, float))
+                placement.setTranslation(np.asarray(position, float))
+            self._place(index)
+        self._moves.clear()
 
     def _pair_bounds(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Capsule lower bounds of every (link, obstacle) pair at ``q``: ``(bounds, links, obstacles)``."""
@@ -185,6 +196,8 @@ class TrueClearance:
         """The smallest link/obstacle distance [m] at configuration ``q`` (``inf`` without obstacles)."""
         if not self._obstacles:
             return math.inf
+        if self._moves:
+            self._apply_moves()
         q = np.asarray(q, float)
         pin.updateGeometryPlacements(self._model, self._data, self._geometry, self._gdata, q)
         bounds, links, obstacles = self._pair_bounds(q)

@@ -66,6 +66,28 @@ def test_moved_obstacles_give_the_clearance_of_a_fresh_measure(robot_name):
 
 
 @pytest.mark.parametrize("robot_name", ["panda", "ur5 by path"])
+def test_several_moves_between_measures_give_the_last_poses(robot_name):
+    """Moves are taken at the next measure: only each obstacle's last pose counts, whatever came between."""
+    from robots.paths import share_dir
+    from tests.robots.conftest import load_quietly, ur5_urdf
+
+    if robot_name == "panda":
+        robot = load_robot(robot_name)
+    else:
+        robot = load_quietly(ur5_urdf(), ee_frame="tool0", package_dirs=[share_dir()])
+    obstacles = [rmp.Sphere([0.35, 0.1, 0.45], 0.06), rmp.Box([0.3, -0.3, 0.3], [0.05, 0.05, 0.05])]
+    truth = TrueClearance(robot, obstacles)
+    rng = np.random.default_rng(8)
+    for _ in range(6):
+        for _ in range(int(rng.integers(1, 12))):  # a control tick's move each, then one measure
+            index = int(rng.integers(len(obstacles)))
+            obstacles[index] = obstacles[index].moved(obstacles[index].position + rng.uniform(-0.1, 0.1, 3))
+            truth.move(index, obstacles[index])
+        q = random_state(robot, rng)[0]
+        assert truth(q) == TrueClearance(robot, obstacles)(q)
+
+
+@pytest.mark.parametrize("robot_name", ["panda", "ur5 by path"])
 def test_a_mesh_apart_in_its_pieces_gives_the_distance_to_the_whole_mesh(robot_name):
     import coal
     import pinocchio as pin
