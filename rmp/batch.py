@@ -40,10 +40,12 @@ from rmp.resolvers.deterministic import Deterministic
 
 #: resolvers whose flows batch
 BATCH_RESOLVERS = (Deterministic, Constrained)
-#: with ``threads=None``, one thread per this many states at most (fewer do not pay for the hand-off)
-ROWS_PER_THREAD = 16
+#: with ``threads=None``, one thread per this many states at most: waking a second thread costs about
+#: 0.1-0.25 ms on a 2-vCPU virtual machine, and below about 500 states each (5 ms at 10 us a state) the
+#: split gained nothing there (docs/speed.md)
+ROWS_PER_THREAD = 512
 #: states per compiled call when several threads share a batch
-BLOCK_ROWS = 8
+BLOCK_ROWS = 64
 
 
 def step_batch(flow, Q, V, threads: int | None = 1) -> np.ndarray:

@@ -15,8 +15,8 @@ Cases:
   :class:`rmp.Wasserstein` with K samples (the ``samples`` key of those rows holds K, ``obstacles`` is 5);
 - ``batch``: :meth:`rmp.Flow.step_batch` on the ``reach_avoid`` flow (5 obstacles, each resolver that
   batches) for B = 1, 16, 64, 256 states per call: the ``batch`` key holds B, the times are per state, and
-  ``speedup`` is the single-step median over the per-state median; ``batch_threads`` the same for B = 16,
-  64, 256 with one thread per available core (``threads=None``);
+  ``speedup`` is the single-step median over the per-state median; ``batch_threads`` the same for B = 256,
+  1024, 4096 with one thread per available core (``threads=None``);
 - ``self_collision``: ``reach`` + self-collision avoidance (every SRDF-allowed link pair of the Panda; the
   culled map, :class:`rmp.maps.CulledPairDistance`) at the states near home;
   ``self_collision_near`` the same at seeded states where at least one link pair is within the leaf's
@@ -50,6 +50,8 @@ OBSTACLE_COUNTS = (1, 5, 10, 20, 50)
 SAMPLE_COUNTS = (16, 32, 64)
 STOCHASTIC_COUNTS = (1, 2, 4)
 BATCH_SIZES = (1, 16, 64, 256)
+#: batch sizes of the ``batch_threads`` rows (``threads=None`` splits from 2 x 512 states on)
+THREAD_BATCH_SIZES = (256, 1024, 4096)
 
 
 @dataclass(frozen=True)
@@ -207,13 +209,13 @@ def posture_solve_row(calls: int) -> BenchRow:
 
 def batch_rows(robot, resolvers: Iterable[str], calls: int):
     """The ``batch`` rows: per-state times of :meth:`rmp.Flow.step_batch` against single steps."""
-    qs, vs = states(robot, max(BATCH_SIZES), seed=1)
+    qs, vs = states(robot, max(THREAD_BATCH_SIZES), seed=1)
     n = len(qs)
     for name in resolvers:
         flow = reach_flow(robot, RESOLVER_FACTORIES[name](), 5)
         single = time_calls(lambda i, f=flow: f.step(qs[i % n], vs[i % n]), calls)[0]
         for case, threads in (("batch", 1), ("batch_threads", None)):
-            for size in BATCH_SIZES if threads == 1 else BATCH_SIZES[1:]:
+            for size in BATCH_SIZES if threads == 1 else THREAD_BATCH_SIZES:
                 Q, V = qs[:size], vs[:size]
                 median, p90 = time_calls(
                     lambda i, f=flow, a=Q, b=V, t=threads: f.step_batch(a, b, threads=t),

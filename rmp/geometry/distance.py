@@ -49,14 +49,14 @@ def pack(obstacles: Sequence[Primitive]) -> tuple[np.ndarray, np.ndarray]:
 
 def pack_row(ob: Primitive, row: np.ndarray) -> None:
     """Write one primitive's parameter row into ``row`` (``PARAMS``,); unused entries are left as they are."""
-    if isinstance(ob, Sphere):
-        row[:4] = *ob.center, ob.radius
+    if isinstance(ob, Sphere):  # slices from arrays: a quarter of the cost of one tuple of their items
+        row[:3], row[3] = ob.center, ob.radius
     elif isinstance(ob, Capsule):
-        row[:7] = *ob.a, *ob.b, ob.radius
+        row[:3], row[3:6], row[6] = ob.a, ob.b, ob.radius
     elif isinstance(ob, Box):
-        row[:] = *ob.center, *ob.half_extents, *ob.rotation.reshape(9)
+        row[:3], row[3:6], row[6:] = ob.center, ob.half_extents, ob.rotation.reshape(9)
     else:
-        row[:4] = *ob.normal, ob.offset
+        row[:3], row[3] = ob.normal, ob.offset
 
 
 @inline

@@ -23,7 +23,7 @@ def register(subparsers) -> None:
             "('wasserstein_S' rows, K in the samples column); Flow.step_batch on the 'reach_avoid' flow "
             "with 5 obstacles for B = 1, 16, 64, 256 states per call ('batch' rows: per-state microseconds, "
             "B in the batch column, the speedup over single steps; 'batch_threads' with one thread per "
-            "core); 'reach' plus self-collision avoidance "
+            "core for B = 256, 1024, 4096); 'reach' plus self-collision avoidance "
             "near home and near self-contact, culled and on every pair ('self_collision', "
             "'self_collision_near', 'self_collision_coal', 'self_collision_coal_near'); the flows the trap "
             "and clutter suites run for each Wasserstein method ('suite_METHOD'), and one solve of the "

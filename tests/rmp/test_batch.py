@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import rmp
+import rmp.batch
 from rmp.errors import BatchError, InvalidGain, NonFiniteError, ShapeError
 from robots.paths import share_dir
 from tests.robots.conftest import load_quietly, ur5_urdf
@@ -97,7 +98,9 @@ def test_batch_equals_single_steps_property(panda, seed, count, spread, obstacle
 
 @pytest.mark.parametrize("resolver", ["deterministic", "constrained"])
 @pytest.mark.parametrize("arm", ["panda", "ur5_by_path"])
-def test_threads_split_the_states_and_give_the_same_bits(request, arm, resolver):
+def test_threads_split_the_states_and_give_the_same_bits(request, monkeypatch, arm, resolver):
+    monkeypatch.setattr(rmp.batch, "BLOCK_ROWS", 8)  # blocks of 8 and None splitting from 2 x 16 states:
+    monkeypatch.setattr(rmp.batch, "ROWS_PER_THREAD", 16)  # every thread count below takes blocks of its own
     robot, flow = _arm_flow(request, arm, resolver, 6)
     Q, V = _states(robot, 67, 7, spread=1.5)
     one = flow.step_batch(Q, V, threads=1)
@@ -107,7 +110,8 @@ def test_threads_split_the_states_and_give_the_same_bits(request, arm, resolver)
     _assert_batch_equals_steps(flow, Q, V)
 
 
-def test_a_failed_state_is_named_by_its_row_whichever_thread_had_it(panda):
+def test_a_failed_state_is_named_by_its_row_whichever_thread_had_it(panda, monkeypatch):
+    monkeypatch.setattr(rmp.batch, "BLOCK_ROWS", 8)
     flow = _flow(panda, rmp.Deterministic(), _obstacles(4))
     Q, V = _states(panda, 40, 8)
     V[30] = 1e200  # finite, but its forces overflow: the second thread's rows hold it
@@ -115,6 +119,14 @@ def test_a_failed_state_is_named_by_its_row_whichever_thread_had_it(panda):
         flow.step_batch(Q, V, threads=2)
     with pytest.raises(NonFiniteError, match="state 30"):
         flow.step_batch(Q, V, threads=1)
+
+
+def test_one_thread_per_core_only_for_batches_that_pay_for_the_hand_off(monkeypatch):
+    monkeypatch.setattr(rmp.batch, "available_cores", lambda: 4)
+    rows = rmp.batch.ROWS_PER_THREAD
+    assert [rmp.batch._threads(None, B) for B in (1, 64, 2 * rows - 1)] == [1, 1, 1]
+    assert [rmp.batch._threads(None, B) for B in (2 * rows, 3 * rows, 100 * rows)] == [2, 3, 4]
+    assert rmp.batch._threads(3, 2) == 2  # never more threads than states
 
 
 @pytest.mark.parametrize("threads", [0, -1, 1.5, True, "2"])

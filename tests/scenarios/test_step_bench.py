@@ -12,6 +12,7 @@ from scenarios.step_bench import (
     SELF_COLLISION_CASES,
     STOCHASTIC_COUNTS,
     SUITE_METHODS,
+    THREAD_BATCH_SIZES,
 )
 
 
@@ -39,7 +40,7 @@ def test_bench_step_json_lists_every_case(capsys):
     batch = {(row["resolver"], row["batch"]) for row in rows if row["case"] == "batch"}
     assert {(r, b) for r in ("deterministic", "constrained") for b in BATCH_SIZES} == batch
     threads = {(row["resolver"], row["batch"]) for row in rows if row["case"] == "batch_threads"}
-    assert {(r, b) for r in ("deterministic", "constrained") for b in BATCH_SIZES[1:]} == threads
+    assert {(r, b) for r in ("deterministic", "constrained") for b in THREAD_BATCH_SIZES} == threads
     suite = {(row["case"], row["samples"]) for row in rows if row["case"].startswith("suite_")}
     assert {(f"suite_{m}", 32) for m in SUITE_METHODS} == suite
     assert {(case, "deterministic", 0) for case in SELF_COLLISION_CASES} <= cases
