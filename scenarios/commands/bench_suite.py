@@ -13,6 +13,8 @@ import argparse
 import json
 import sys
 
+import numpy as np
+
 EXIT_OK, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 2, 130
 
 
@@ -297,7 +299,12 @@ def _methods(args: argparse.Namespace, known, problems: list[str]) -> list[str]:
 
 def _compare(args: argparse.Namespace, scenarios, all_rows: list[dict]) -> int:
     """Every method of :data:`scenarios.traps.METHODS` on the same scenarios: a table (or JSON) of numbers."""
-    from scenarios.commands.compare_rows import SCENE_KINDS, add_planner, versus_deterministic
+    from scenarios.commands.compare_rows import (
+        SCENE_KINDS,
+        add_goal_clearances,
+        add_planner,
+        versus_deterministic,
+    )
     from scenarios.output import jsonable
     from scenarios.suite import aggregate
     from scenarios.traps import METHODS
@@ -319,6 +326,7 @@ def _compare(args: argparse.Namespace, scenarios, all_rows: list[dict]) -> int:
             row.update(versus_deterministic(outcomes["deterministic"], outcomes[row["method"]]))
     report = {"suite": args.name, "seed": args.seed, "robot": args.robot, "methods": table}
     add_planner(report, scenarios, outcomes)
+    add_goal_clearances(report, scenarios, outcomes)
     if args.json:
         print(json.dumps(jsonable(report)))
         return EXIT_OK
@@ -334,9 +342,12 @@ def _compare(args: argparse.Namespace, scenarios, all_rows: list[dict]) -> int:
             f"{fmt(planner['median_planning_time_s'], 1, 2)} s, median path length "
             f"{fmt(planner['median_path_length_rad'], 1, 2)} rad"
         )
-        print(f"planner succeeds, every reactive method fails: {', '.join(report['planner_only']) or 'none'}")
+        clear = {s["name"]: s["goal_clearance_m"] for s in report["scenarios"]}
+        only = [f"{name} ({fmt(clear[name], 1000)} mm)" for name in report["planner_only"]]
+        print(f"planner succeeds, every reactive method fails (goal clearance): {', '.join(only) or 'none'}")
         infeasible = [s["name"] for s in report["scenarios"] if not s["feasible"]]
         print(f"infeasible (no path found by the planner): {', '.join(infeasible) or 'none'}")
+    print(_goal_clearance_line(report["scenarios"]))
     print(
         f"{'method':<30}{'success %':>10}{'of feasible %':>14}{'sym %':>8}{'asym %':>8}"
         f"{'collide %':>10}{'min clear mm':>13}{'median t s':>11}{'fixed':>7}{'lost':>6}"
@@ -354,3 +365,25 @@ def _compare(args: argparse.Namespace, scenarios, all_rows: list[dict]) -> int:
             f"{fmt(row.get('lost_vs_deterministic'), 1, 0):>6}"
         )
     return EXIT_OK
+
+
+def _goal_clearance_line(entries: list[dict]) -> str:
+    """The goal clearances [mm] of the scenes some reactive method solves and of those none solves."""
+
+    def summary(values: list[float]) -> str:
+        if not values:
+            return "none"
+        mm = np.array(values) * 1000
+        return f"median {np.median(mm):.1f}, range {mm.min():.1f} to {mm.max():.1f} ({len(mm)})"
+
+    reactive = [
+        (any(done for method, done in s["success"].items() if method != "rrt-connect"), s["goal_clearance_m"])
+        for s in entries
+        if s["goal_clearance_m"] is not None
+    ]
+    solved = [c for ok, c in reactive if ok]
+    failed = [c for ok, c in reactive if not ok]
+    return (
+        f"goal clearance (clearest posture at the target, mm): scenes a reactive method solves "
+        f"{summary(solved)}; scenes none solves {summary(failed)}"
+    )

@@ -1,9 +1,9 @@
 """What a compare report adds to its method rows: the planner's row and feasibility, kinds, the deterministic.
 
 :func:`add_planner` runs RRT-Connect on the same scenarios (the ``rrt-connect`` row, ``planner_only``, each
-scenario's ``feasible``, and the success over the feasible ones); :data:`SCENE_KINDS` are the kinds that
-success is split by; :func:`versus_deterministic` counts the scenes a method fixes and loses against the
-deterministic resolver.
+scenario's ``feasible``, and the success over the feasible ones); :func:`add_goal_clearances` gives each
+scenario its goal clearance; :data:`SCENE_KINDS` are the kinds that success is split by;
+:func:`versus_deterministic` counts the scenes a method fixes and loses against the deterministic resolver.
 """
 
 from __future__ import annotations
@@ -62,6 +62,28 @@ SCENE_KINDS = ("symmetric", "asymmetric", "tabletop", "shelf", "bin")
 def _kind(scenario) -> str | None:
     """A scenario's kind from its tags (one of :data:`SCENE_KINDS`), ``None`` for other suites."""
     return next((t for t in scenario.tags if t in SCENE_KINDS), None)
+
+
+def add_goal_clearances(report: dict, scenarios, outcomes: dict[str, list[bool]]) -> None:
+    """Give each scenario of a compare report its ``goal_clearance_m`` (:mod:`scenarios.goal_clearance`).
+
+    ``report["scenarios"]`` is made (name, kind, each method's ``success``) if :func:`add_planner` did not
+    make it; the value is ``None`` for a scene with meshes or clouds, or where no posture reaches the target.
+    """
+    from scenarios.goal_clearance import scenario_goal_clearance
+    from scenarios.robot_source import label, load_robot
+
+    if "scenarios" not in report:
+        report["scenarios"] = [
+            {"name": s.name, "kind": _kind(s), "success": {m: done[i] for m, done in outcomes.items()}}
+            for i, s in enumerate(scenarios)
+        ]
+    loaded: dict = {}
+    for entry, scenario in zip(report["scenarios"], scenarios, strict=True):
+        key = label(scenario.robot)
+        if key not in loaded:
+            loaded[key] = load_robot(scenario.robot)
+        entry["goal_clearance_m"] = scenario_goal_clearance(scenario, loaded[key])
 
 
 def versus_deterministic(deterministic: list[bool], method: list[bool]) -> dict[str, int]:

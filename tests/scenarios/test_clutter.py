@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from scenarios.build import build_flow
+from scenarios.goal_clearance import scenario_goal_clearance
 from scenarios.obstacles import point_distance
 from scenarios.suite import generate, start_clearance
 
@@ -68,6 +69,9 @@ def test_clutter_compare_reports_each_kind_and_each_method_against_the_determini
         rows["deterministic"]["fixed_vs_deterministic"] == rows["deterministic"]["lost_vs_deterministic"] == 0
     )
     assert "success_rate_symmetric" not in rows["deterministic"]
+    for scene, entry in zip(generate("clutter", 3, 4242), report["scenarios"], strict=True):
+        assert entry["goal_clearance_m"] == scenario_goal_clearance(scene)  # seeded: the same every time
+        assert -0.2 < entry["goal_clearance_m"] < 0.2
 
 
 #: (arm, seed, scene, method): clutter scenes the deterministic resolver fails and the method solves

@@ -1,0 +1,76 @@
+"""The goal clearance: the clearest posture found that puts the tool on a scenario's target."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import rmp
+from scenarios.goal_clearance import REACH_TOLERANCE_M, goal_clearance, scenario_goal_clearance
+from scenarios.schema import load_scenario
+from scenarios.suite import generate
+from tests.conftest import load_robot
+
+TARGET = np.array([0.45, 0.1, 0.35])
+
+
+def _arm(name: str):
+    if name == "panda":
+        return load_robot("panda")
+    from robots.paths import share_dir
+    from tests.robots.conftest import load_quietly, ur5_urdf
+
+    return load_quietly(ur5_urdf(), ee_frame="tool0", package_dirs=[share_dir()])
+
+
+def _slot(gap_m: float) -> list:
+    """Two boards 20 cm deep, one above and one below the target, ``gap_m`` apart; the tool 5 cm in."""
+    half = np.array([0.1, 0.12, 0.01])
+    return [rmp.Box(TARGET + [0.05, 0.0, side * (gap_m / 2 + 0.01)], half) for side in (-1.0, 1.0)]
+
+
+@pytest.fixture(scope="module", params=["panda", "ur5 by path"])
+def arm(request):
+    return _arm(request.param)
+
+
+def test_the_goal_clearance_is_that_of_a_posture_with_the_tool_on_the_target(arm):
+    obstacles = [*_slot(0.3), rmp.Sphere(TARGET + [0.0, 0.2, 0.0], 0.05)]
+    found = goal_clearance(arm, obstacles, TARGET)
+    assert found.reached > 0 and math.isfinite(found.clearance_m)
+    data = arm.model.createData()
+    pin.framesForwardKinematics(arm.model, data, found.q)
+    tool = data.oMf[arm.model.getFrameId(arm.ee_frame)].translation
+    assert np.linalg.norm(tool - TARGET) < REACH_TOLERANCE_M
+    assert np.all(found.q >= arm.q_min) and np.all(found.q <= arm.q_max)
+    leaf = rmp.leaves.CollisionAvoidance(obstacles)  # the same clearance by the collision leaf's own map
+    rmp.Flow(arm, leaves=[leaf, rmp.leaves.Damping()]).step(found.q, np.zeros(arm.nv))
+    assert found.clearance_m == pytest.approx(leaf.last_min_distance, abs=1e-9)
+
+
+def test_a_wider_slot_gives_a_clearer_goal_and_an_obstacle_on_the_target_none(arm):
+    narrow, wide = (goal_clearance(arm, _slot(gap), TARGET).clearance_m for gap in (0.2, 0.5))
+    assert 0.0 < narrow and narrow + 0.05 < wide  # boards 0.1 m and 0.25 m from the tool
+    inside = goal_clearance(arm, [rmp.Sphere(TARGET, 0.3)], TARGET)
+    assert inside.reached > 0 and inside.clearance_m < 0.0  # every posture collides
+
+
+def test_the_goal_clearance_is_seeded():
+    arm = load_robot("panda")
+    a, b = (goal_clearance(arm, _slot(0.25), TARGET, seed=3) for _ in range(2))
+    assert a.clearance_m == b.clearance_m and np.array_equal(a.q, b.q)
+
+
+def test_a_scenario_with_a_mesh_has_no_goal_clearance_and_one_of_primitives_has():
+    from pathlib import Path
+
+    import scenarios
+
+    folder = Path(scenarios.__file__).parent / "builtin"
+    assert scenario_goal_clearance(load_scenario(folder / "shelf_mesh_reach.toml")) is None
+    scene = generate("clutter", 2, seed=4242, robot="xarm7")[1]  # a shelf
+    value = scenario_goal_clearance(scene)
+    assert value is not None and -0.1 < value < 0.1
