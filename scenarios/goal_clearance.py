@@ -80,8 +80,9 @@ def goal_clearance(robot, obstacles, target, starts: int = GOAL_STARTS, seed: in
 
 
 def scenario_goal_clearance(scenario: Scenario, robot=None) -> float | None:
-    """:func:`goal_clearance` [m] at ``scenario``'s first target, ``None`` if an obstacle is not a primitive.
+    """:func:`goal_clearance` [m] at ``scenario``'s first target, its obstacles where they start.
 
+    ``None`` if an obstacle is not a primitive (a mesh, a cloud) or no posture reaches the target.
     ``robot`` is the scenario's robot if already loaded (otherwise it is loaded here).
     """
     built = [build_obstacle(spec, scenario.source_dir or ".") for spec in scenario.obstacles]

@@ -11,9 +11,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import statistics
 import sys
-
-import numpy as np
 
 EXIT_OK, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 2, 130
 
@@ -373,11 +372,11 @@ def _goal_clearance_line(entries: list[dict]) -> str:
     def summary(values: list[float]) -> str:
         if not values:
             return "none"
-        mm = np.array(values) * 1000
-        return f"median {np.median(mm):.1f}, range {mm.min():.1f} to {mm.max():.1f} ({len(mm)})"
+        mm = [1000 * value for value in values]
+        return f"median {statistics.median(mm):.1f}, range {min(mm):.1f} to {max(mm):.1f} ({len(mm)})"
 
     reactive = [
-        (any(done for method, done in s["success"].items() if method != "rrt-connect"), s["goal_clearance_m"])
+        (any(s["success"].values()), s["goal_clearance_m"])
         for s in entries
         if s["goal_clearance_m"] is not None
     ]

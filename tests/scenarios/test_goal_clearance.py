@@ -74,3 +74,23 @@ def test_a_scenario_with_a_mesh_has_no_goal_clearance_and_one_of_primitives_has(
     scene = generate("clutter", 2, seed=4242, robot="xarm7")[1]  # a shelf
     value = scenario_goal_clearance(scene)
     assert value is not None and -0.1 < value < 0.1
+
+
+def test_the_text_report_sums_up_the_goal_clearances_of_solved_and_failed_scenes(capsys):
+    from scenarios.cli import main
+    from scenarios.commands.bench_suite import _goal_clearance_line
+
+    entries = [
+        {"success": {"a": True, "b": False}, "goal_clearance_m": 0.03},
+        {"success": {"a": False, "b": True}, "goal_clearance_m": 0.02},
+        {"success": {"a": False, "b": False}, "goal_clearance_m": 0.004},
+        {"success": {"a": False, "b": False}, "goal_clearance_m": None},  # a mesh: not counted
+    ]
+    assert _goal_clearance_line(entries) == (
+        "goal clearance (clearest posture at the target, mm): scenes a reactive method solves "
+        "median 25.0, range 20.0 to 30.0 (2); scenes none solves median 4.0, range 4.0 to 4.0 (1)"
+    )
+    command = ["bench", "suite", "clutter", "--n", "2", "--seed", "4242", "--compare", "--methods"]
+    assert main([*command, "deterministic", "--workers", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "goal clearance (clearest posture at the target, mm): scenes a reactive method solves" in out
