@@ -25,6 +25,11 @@ def load_quietly(source, **options):
         return robots.load(source, **options)
 
 
+def ur5_loaded_by_path():
+    """A fresh UR5 loaded by its URDF path (tool frame ``tool0``), its warnings silenced."""
+    return load_quietly(ur5_urdf(), ee_frame="tool0", package_dirs=[share_dir()])
+
+
 @pytest.fixture(scope="session")
 def arm_path(tmp_path_factory):
     """The test arm's URDF (box, cylinder and sphere geometry, a continuous wrist), written once."""

@@ -13,17 +13,13 @@ from scenarios.goal_clearance import REACH_TOLERANCE_M, goal_clearance, scenario
 from scenarios.schema import load_scenario
 from scenarios.suite import generate
 from tests.conftest import load_robot
+from tests.robots.conftest import ur5_loaded_by_path
 
 TARGET = np.array([0.45, 0.1, 0.35])
 
 
 def _arm(name: str):
-    if name == "panda":
-        return load_robot("panda")
-    from robots.paths import share_dir
-    from tests.robots.conftest import load_quietly, ur5_urdf
-
-    return load_quietly(ur5_urdf(), ee_frame="tool0", package_dirs=[share_dir()])
+    return load_robot("panda") if name == "panda" else ur5_loaded_by_path()
 
 
 def _slot(gap_m: float) -> list:

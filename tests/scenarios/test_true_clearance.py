@@ -11,6 +11,12 @@ from scenarios.sim import Simulator
 from scenarios.true_clearance import TrueClearance
 from scenarios.world_bench import box_surface_points
 from tests.conftest import load_robot, random_state
+from tests.robots.conftest import ur5_loaded_by_path
+
+
+def _robot(name: str):
+    """The Panda by name, or the UR5 loaded by path."""
+    return load_robot(name) if name == "panda" else ur5_loaded_by_path()
 
 
 def _obstacles():
@@ -68,13 +74,7 @@ def test_moved_obstacles_give_the_clearance_of_a_fresh_measure(robot_name):
 @pytest.mark.parametrize("robot_name", ["panda", "ur5 by path"])
 def test_several_moves_between_measures_give_the_last_poses(robot_name):
     """Moves are taken at the next measure: only each obstacle's last pose counts, whatever came between."""
-    from robots.paths import share_dir
-    from tests.robots.conftest import load_quietly, ur5_urdf
-
-    if robot_name == "panda":
-        robot = load_robot(robot_name)
-    else:
-        robot = load_quietly(ur5_urdf(), ee_frame="tool0", package_dirs=[share_dir()])
+    robot = _robot(robot_name)
     obstacles = [rmp.Sphere([0.35, 0.1, 0.45], 0.06), rmp.Box([0.3, -0.3, 0.3], [0.05, 0.05, 0.05])]
     truth = TrueClearance(robot, obstacles)
     rng = np.random.default_rng(8)
@@ -92,14 +92,9 @@ def test_a_mesh_apart_in_its_pieces_gives_the_distance_to_the_whole_mesh(robot_n
     import coal
     import pinocchio as pin
 
-    from robots.paths import share_dir
     from scenarios.true_clearance import coal_obstacle, coal_pieces
-    from tests.robots.conftest import load_quietly, ur5_urdf
 
-    if robot_name == "panda":
-        robot = load_robot(robot_name)
-    else:
-        robot = load_quietly(ur5_urdf(), ee_frame="tool0", package_dirs=[share_dir()])
+    robot = _robot(robot_name)
     shelf = _obstacles()[2]
     assert len(coal_pieces(shelf)) == len(shelf.components()) > 1
     truth = TrueClearance(robot, [shelf])
