@@ -43,7 +43,8 @@ def register(subparsers) -> None:
         "--compare",
         action="store_true",
         help="run every method of scenarios.traps.METHODS (resolver, proposal leaves) on the suite, print "
-        "one row per method (ignores --resolver); meant for the traps and clutter suites",
+        "one row per method (ignores --resolver) and each scenario's goal clearance "
+        "(scenarios.goal_clearance); meant for the traps and clutter suites",
     )
     parser.add_argument(
         "--methods",
