@@ -60,6 +60,15 @@ def test_the_goal_clearance_is_seeded():
     assert a.clearance_m == b.clearance_m and np.array_equal(a.q, b.q)
 
 
+def test_an_obstacle_that_is_not_a_primitive_is_refused_by_name():
+    from rmp.errors import InvalidGain
+
+    cloud = rmp.PointCloud(np.array([[0.5, 0.0, 0.3], [0.5, 0.1, 0.3]]))
+    message = "obstacle 1 is a PointCloud; valid types: Sphere, Box, Capsule, Plane"
+    with pytest.raises(InvalidGain, match=message):
+        goal_clearance(load_robot("panda"), [rmp.Sphere([0.3, 0.3, 0.3], 0.05), cloud], TARGET)
+
+
 def test_a_scenario_with_a_mesh_has_no_goal_clearance_and_one_of_primitives_has():
     from pathlib import Path
 
