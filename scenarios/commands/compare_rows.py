@@ -35,15 +35,7 @@ def add_planner(report: dict, scenarios, outcomes: dict[str, list[bool]]) -> Non
         if r["success"] and not any(done[i] for done in outcomes.values())
     ]
     feasible = [bool(r["success"]) for r in results]
-    report["scenarios"] = [
-        {
-            "name": s.name,
-            "kind": _kind(s),
-            "feasible": ok,
-            "success": {method: done[i] for method, done in outcomes.items()},
-        }
-        for i, (s, ok) in enumerate(zip(scenarios, feasible, strict=True))
-    ]
+    report["scenarios"] = _entries(scenarios, outcomes, feasible)
     for method_row in report["methods"]:
         method_row["feasible_rate"] = row["success_rate"]
         done = outcomes.get(method_row["method"], feasible)
@@ -64,6 +56,18 @@ def _kind(scenario) -> str | None:
     return next((t for t in scenario.tags if t in SCENE_KINDS), None)
 
 
+def _entries(scenarios, outcomes: dict[str, list[bool]], feasible: list[bool] | None = None) -> list[dict]:
+    """A compare report's ``scenarios``: name, kind, ``feasible`` (if known), each method's success."""
+    entries = []
+    for i, scenario in enumerate(scenarios):
+        entry = {"name": scenario.name, "kind": _kind(scenario)}
+        if feasible is not None:
+            entry["feasible"] = feasible[i]
+        entry["success"] = {method: done[i] for method, done in outcomes.items()}
+        entries.append(entry)
+    return entries
+
+
 def add_goal_clearances(report: dict, scenarios, outcomes: dict[str, list[bool]]) -> None:
     """Give each scenario of a compare report its ``goal_clearance_m`` (:mod:`scenarios.goal_clearance`).
 
@@ -74,10 +78,7 @@ def add_goal_clearances(report: dict, scenarios, outcomes: dict[str, list[bool]]
     from scenarios.robot_source import label, load_robot
 
     if "scenarios" not in report:
-        report["scenarios"] = [
-            {"name": s.name, "kind": _kind(s), "success": {m: done[i] for m, done in outcomes.items()}}
-            for i, s in enumerate(scenarios)
-        ]
+        report["scenarios"] = _entries(scenarios, outcomes)
     loaded: dict = {}
     for entry, scenario in zip(report["scenarios"], scenarios, strict=True):
         key = label(scenario.robot)

@@ -99,3 +99,21 @@ def test_the_text_report_sums_up_the_goal_clearances_of_solved_and_failed_scenes
     assert main([*command, "deterministic", "--workers", "1"]) == 0
     out = capsys.readouterr().out
     assert "goal clearance (clearest posture at the target, mm): scenes a reactive method solves" in out
+
+
+def test_a_report_without_the_planner_still_lists_each_scenario_with_its_goal_clearance():
+    from scenarios.commands.compare_rows import add_goal_clearances
+
+    scenes = generate("clutter", 2, seed=4242, robot="panda")
+    report = {"methods": []}
+    add_goal_clearances(report, scenes, {"deterministic": [True, False]})
+    assert [list(entry) for entry in report["scenarios"]] == [
+        ["name", "kind", "success", "goal_clearance_m"]
+    ] * 2
+    assert [entry["success"] for entry in report["scenarios"]] == [
+        {"deterministic": True},
+        {"deterministic": False},
+    ]
+    assert [entry["goal_clearance_m"] for entry in report["scenarios"]] == [
+        scenario_goal_clearance(s) for s in scenes
+    ]
