@@ -56,6 +56,15 @@ class PostureProposal(Leaf):
     the target, ``q`` within ``release_posture`` [rad] of the chosen posture, or no posture is left to
     choose. Outside episodes the policy returns ``None``: the flow is exactly the flow without the leaf.
 
+    *Settled*: within ``settle_distance`` [rad] of the chosen posture (its via point behind), when the
+    straight joint-space segment from ``q`` to it keeps every control sphere at least ``settle_clearance``
+    [m] from the obstacles (checked each step until it does), the leaf settles: its metric becomes
+    ``settle_metric_scalar``, large enough to override the collision leaf's barrier (which, at a goal
+    among close obstacles as in a shelf, balances the target's pull 1-2 cm short of it), and the episode
+    holds the posture instead of releasing it. The pull runs along a segment checked against the obstacles
+    as they are: when they change at all (a moving obstacle, a new cloud) the leaf leaves the settled state
+    and checks the segment again at its next step; when the target moves, the episode ends.
+
     In an episode, with ``e_m = q*_m - q`` (``e_m = q_v - q`` while posture ``m`` has a via point farther
     than ``via_release`` [rad]; within it the via point is dropped):
 
@@ -67,7 +76,8 @@ class PostureProposal(Leaf):
     - metric ``M = mu I`` (``mu = metric_scalar``), ten times the pulled-back metric of the target leaf far
       from its goal, so that the posture change wins over the target's straight pull and the detours' ways
       (with a metric of their size, ``10^4 I``, the arm stalled half way, the pulls in balance) while the
-      collision leaf's barrier still rules near the obstacles.
+      collision leaf's barrier still rules near the obstacles; settled, ``mu = settle_metric_scalar`` and
+      every sample pulls toward the chosen posture.
     """
 
     name = "posture_rmp"
@@ -101,6 +111,9 @@ class PostureProposal(Leaf):
         "via_clearance": 0.05,
         "via_release": 0.2,
         "commit": 1,
+        "settle_distance": 0.3,
+        "settle_clearance": 0.003,
+        "settle_metric_scalar": 1e8,
     }
 
     def __init__(
@@ -116,6 +129,7 @@ class PostureProposal(Leaf):
             raise InvalidGain(f"{self.name}: via_points must be >= 0 (0: no via points)")
         self._via_rng = np.random.default_rng([self.seed, 1])  # its own stream: the samples' stay the same
         self._vias: dict[int, np.ndarray] = {}
+        self.settled = False
         self.set_target(target)
         self.update(obstacles)
         self.postures = np.zeros((0, 0))
@@ -147,6 +161,7 @@ class PostureProposal(Leaf):
             self.target = position
             self._stale = True
             self._closest, self._count, self.active, self.chosen = np.inf, 0, False, None
+            self.settled = False
 
     def update(self, obstacles: Sequence[Primitive]) -> None:
         """Replace the obstacles; the postures are solved again when next needed if they moved (> 1 cm)."""
@@ -161,6 +176,8 @@ class PostureProposal(Leaf):
         if not same:
             self.obstacles = new
             self._stale = True
+        if self.settled and not (same and np.array_equal(old.params, new.params)):
+            self.settled = False  # the settled pull was checked against the obstacles as they were
 
     def solve(self, q: np.ndarray) -> np.ndarray:
         """Solve the postures for the present target and obstacles from ``q`` (class docstring); (M, nq)."""
@@ -206,7 +223,11 @@ class PostureProposal(Leaf):
             self.active, self._count = False, 0
             return None
         far = float(np.linalg.norm(tool - self.target))
-        if self.active:
+        if self.active and not self.settled:
+            self._settle(q)
+        if self.settled:
+            pass  # holding the chosen posture (class docstring: settled)
+        elif self.active:
             gap = np.inf if self.chosen is None else float(np.linalg.norm(self.postures[self.chosen] - q))
             if far < self.release_distance or gap < self.release_posture:
                 self.active, self._count, self.chosen, self._closest = False, 0, None, far
@@ -236,7 +257,7 @@ class PostureProposal(Leaf):
         if self.chosen is None:  # nothing open from here: off, and stuck again later from elsewhere
             self.active, self._count, self._closest = False, 0, far
             return None
-        ways = np.array(self._open) if not self.commit else np.array([self.chosen])
+        ways = np.array(self._open) if not (self.commit or self.settled) else np.array([self.chosen])
         self.open_postures = tuple(int(w) for w in ways)
         K = int(self.n_samples)
         labels = ways[np.arange(K) % len(ways)]
@@ -246,7 +267,16 @@ class PostureProposal(Leaf):
             1.0, np.linalg.norm(e, axis=1) / self.robust_position_term_thresh
         )
         y = gain[:, None] * e - self.damping_gain * qd + self.sample_std * self.rng.standard_normal(e.shape)
-        return Samples(y, labels), self.metric_scalar * np.eye(len(q))
+        mu = self.settle_metric_scalar if self.settled else self.metric_scalar
+        return Samples(y, labels), mu * np.eye(len(q))
+
+    def _settle(self, q) -> None:
+        """Settle on the chosen posture when near it on a segment that clears the obstacles (docstring)."""
+        m = self.chosen
+        if m is None or m in self._vias or np.linalg.norm(self.postures[m] - q) > self.settle_distance:
+            return
+        if path_clearance(self._model, q, self.postures[m], self.obstacles) >= self.settle_clearance:
+            self.settled = True
 
     def _choose(self, q) -> None:
         """The open postures not tried in this episode and the nearest of them (``None``: none is left)."""

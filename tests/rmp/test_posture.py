@@ -208,3 +208,62 @@ def test_posture_parameters_are_validated():
         rmp.leaves.PostureProposal(TARGET, [WALL], ways=2)
     with pytest.raises(rmp.errors.ShapeError):
         rmp.leaves.PostureProposal([0.6, 0.0], [WALL])
+
+
+def _settle_loop(arm: str, index: int, steps: int = 4000, **posture):
+    """A kinematic loop (1 ms steps, deterministic resolver) of the posture method on clutter scene ``index``.
+
+    Seed 4242; ``posture`` overrides the posture leaf's parameters. Returns the scenario's set-up, the
+    posture leaf, the final ``(q, v)``, the tool's final distance to the target [m] and the smallest
+    clearance [m] of the control spheres over the run (every tenth step).
+    """
+    from scenarios.build import build_flow
+    from scenarios.suite import generate
+    from scenarios.traps import with_method
+    from tests.scenarios.test_traps import ur5_by_path
+
+    robot = ur5_by_path() if arm == "ur5-by-path" else arm
+    scene = generate("clutter", index + 1, seed=4242, robot=robot)[index]
+    scene = with_method(scene, "wasserstein-sample-4way-body-posture")
+    leaves = {**scene.leaves, "posture_rmp": posture}
+    update = {"resolver": "deterministic", "resolver_params": {}, "leaves": leaves}
+    setup = build_flow(scene.model_copy(update=update))
+    leaf = next(leaf for leaf in setup.flow.leaves if leaf.name == "posture_rmp")
+    model, obstacles = PostureModel(setup.robot), ObstacleSet(setup.obstacles)
+    q, v, low = setup.q0.copy(), np.zeros(setup.robot.nv), np.inf
+    for k in range(steps):
+        v = v + 1e-3 * setup.flow.step(q, v)
+        q = q + 1e-3 * v
+        if k % 10 == 0:
+            low = min(low, float(clearances(model, q[None], obstacles)[0]))
+    return setup, leaf, (q, v), float(np.linalg.norm(model.tool(q) - setup.goals[0].position)), low
+
+
+#: (arm, clutter scene of seed 4242): goals that leave the control spheres less room than the barrier does
+TIGHT_GOALS = [("panda", 2), ("ur5-by-path", 2)]
+
+
+@pytest.mark.parametrize(("arm", "index"), TIGHT_GOALS, ids=[a for a, _ in TIGHT_GOALS])
+def test_settled_posture_overrides_the_barrier_along_a_checked_segment_and_holds(arm, index):
+    setup, leaf, _, error, low = _settle_loop(arm, index)
+    _, unsettled, _, short, _ = _settle_loop(arm, index, settle_distance=0.0)
+    assert not unsettled.settled and short > 0.01  # the barrier holds the tool short of the target
+    assert leaf.settled and leaf.active and error < 0.005 and low > 0.0  # on it, and clear all the way
+    assert np.linalg.norm(PostureModel(setup.robot).tool(leaf.postures[leaf.chosen]) - leaf.target) < 0.005
+    np.testing.assert_array_equal(leaf.last.M[0], leaf.settle_metric_scalar * np.eye(setup.robot.nv))
+    assert set(leaf.last.distribution.labels.tolist()) == {leaf.chosen}
+
+
+def test_the_settled_state_ends_when_an_obstacle_or_the_target_moves():
+    setup, leaf, (q, v), _, _ = _settle_loop("panda", 2)
+    obstacles = list(setup.obstacles)
+    leaf.update(obstacles)
+    leaf.set_target(leaf.target.copy())
+    assert leaf.settled  # the same obstacles and target: still settled
+    moved = [obstacles[0].moved(obstacles[0].position + [0.0, 0.0, 0.001]), *obstacles[1:]]
+    leaf.update(moved)
+    assert not leaf.settled and leaf.active  # a millimetre: the segment was checked against the old ones
+    setup.flow.step(q, v)
+    assert leaf.settled  # checked again against the obstacles as they are now
+    leaf.set_target(leaf.target + [0.0, 0.0, 0.001])
+    assert not leaf.settled and not leaf.active

@@ -78,7 +78,7 @@ def test_clutter_compare_reports_each_kind_and_each_method_against_the_determini
 CLUTTER_ESCAPES = [
     ("panda", 4242, 37, "wasserstein-sample-4way-body"),
     ("ur5", 4242, 1, "wasserstein-sample-4way-body-posture"),
-    ("xarm7", 7, 23, "wasserstein-sample-4way-body-posture"),  # none of seed 4242's 40 scenes
+    ("xarm7", 4242, 4, "wasserstein-sample-4way-body-posture"),  # a shelf: solved by settling (below)
 ]
 
 
@@ -95,3 +95,16 @@ def test_a_clutter_scene_the_deterministic_fails_and_wasserstein_solves(arm, see
     solved = run_scenario(with_method(scenario, method)).metrics
     assert not stalled["success"] and stalled["collisions"] == 0, scenario.name
     assert solved["success"] and solved["collisions"] == 0, scenario.name
+
+
+@pytest.mark.slow
+def test_the_xarm7_shelf_needs_the_posture_leaf_to_settle():
+    """Without settling, the barrier holds the tool short of the shelf's target (solved above with it)."""
+    from scenarios.runner import run_scenario
+    from scenarios.traps import with_method
+
+    scenario = with_method(generate("clutter", 5, seed=4242, robot="xarm7")[4], CLUTTER_ESCAPES[-1][-1])
+    leaves = {**scenario.leaves, "posture_rmp": {"settle_distance": 0.0}}
+    stalled = run_scenario(scenario.model_copy(update={"leaves": leaves})).metrics
+    assert not stalled["success"] and stalled["collisions"] == 0
+    assert stalled["final_position_error_m"] > 0.01
