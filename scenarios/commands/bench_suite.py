@@ -351,6 +351,7 @@ def _compare(args: argparse.Namespace, scenarios, all_rows: list[dict]) -> int:
     print(
         f"{'method':<30}{'success %':>10}{'of feasible %':>14}{'sym %':>8}{'asym %':>8}"
         f"{'collide %':>10}{'min clear mm':>13}{'median t s':>11}{'fixed':>7}{'lost':>6}"
+        f"{'fixed of feasible failures':>28}"
     )
     for row in table:
         if row is planner:
@@ -363,8 +364,15 @@ def _compare(args: argparse.Namespace, scenarios, all_rows: list[dict]) -> int:
             f"{fmt(row['min_clearance_m'], 1000):>13}{fmt(row['median_time_to_target_s'], 1, 2):>11}"
             f"{fmt(row.get('fixed_vs_deterministic'), 1, 0):>7}"
             f"{fmt(row.get('lost_vs_deterministic'), 1, 0):>6}"
+            f"{_fixed_of_feasible(row):>28}"
         )
     return EXIT_OK
+
+
+def _fixed_of_feasible(row: dict) -> str:
+    """``"fixed / failures"`` over the feasible scenes, ``"n/a"`` without the planner or the deterministic."""
+    part, whole = row.get("fixed_feasible_vs_deterministic"), row.get("deterministic_feasible_failures")
+    return "n/a" if part is None or whole is None else f"{part} / {whole}"
 
 
 def _goal_clearance_line(entries: list[dict]) -> str:

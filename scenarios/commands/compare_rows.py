@@ -19,7 +19,10 @@ def add_planner(report: dict, scenarios, outcomes: dict[str, list[bool]]) -> Non
     collision-free path exists): ``report["scenarios"]`` lists each scenario's name, kind, ``feasible`` and
     each method's ``success`` on it,
     and every method row gets ``feasible_rate`` and its success over the feasible scenarios
-    (``success_rate_feasible``, and per kind). Without OMPL the row is skipped with a message on stderr.
+    (``success_rate_feasible``, and per kind); with the deterministic resolver in the report, a method's
+    row also counts the feasible scenarios it fixes (``fixed_feasible_vs_deterministic``) of the
+    deterministic resolver's feasible failures (``deterministic_feasible_failures``). Without OMPL the
+    row is skipped with a message on stderr.
     """
     from scenarios import planner
 
@@ -45,6 +48,11 @@ def add_planner(report: dict, scenarios, outcomes: dict[str, list[bool]]) -> Non
             if kind is None or kind in kinds:
                 label = "" if kind is None else f"_{kind}"
                 method_row[f"success_rate{label}_feasible"] = sum(picked) / len(picked) if picked else None
+        if "deterministic" in outcomes and method_row["method"] in outcomes:
+            base = [d for d, ok in zip(outcomes["deterministic"], feasible, strict=True) if ok]
+            counts = versus_deterministic(base, [d for d, ok in zip(done, feasible, strict=True) if ok])
+            method_row["fixed_feasible_vs_deterministic"] = counts["fixed_vs_deterministic"]
+            method_row["deterministic_feasible_failures"] = counts["deterministic_failures"]
 
 
 #: the kinds of scenario that the compare table splits success by: the traps' and the clutter's

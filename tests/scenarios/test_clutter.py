@@ -65,6 +65,12 @@ def test_clutter_compare_reports_each_kind_and_each_method_against_the_determini
         assert row["fixed_vs_deterministic"] == sum(d and not b for d, b in zip(done, base, strict=True))
         assert row["lost_vs_deterministic"] == sum(b and not d for d, b in zip(done, base, strict=True))
         assert row["deterministic_failures"] == base.count(False)
+        feasible = [s["feasible"] for s in report["scenarios"]]
+        fixed = [d and not b and f for d, b, f in zip(done, base, feasible, strict=True)]
+        assert row["fixed_feasible_vs_deterministic"] == sum(fixed)
+        assert row["deterministic_feasible_failures"] == sum(
+            f and not b for b, f in zip(base, feasible, strict=True)
+        )
     assert (
         rows["deterministic"]["fixed_vs_deterministic"] == rows["deterministic"]["lost_vs_deterministic"] == 0
     )
