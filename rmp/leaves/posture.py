@@ -18,7 +18,15 @@ from rmp.geometry.obstacle_set import ObstacleSet
 from rmp.geometry.primitives import Primitive
 from rmp.kinematics import Kinematics
 from rmp.leaves.base import Leaf, LeafTerms
-from rmp.leaves.postures import PostureModel, clearances, distinct, path_clearance, solve_ik, via_point
+from rmp.leaves.postures import (
+    PostureModel,
+    clearances,
+    distinct,
+    path_clearance,
+    solve_ik,
+    spring_path,
+    via_point,
+)
 from rmp.maps.joints import JointSpace
 
 
@@ -56,14 +64,16 @@ class PostureProposal(Leaf):
     the target, ``q`` within ``release_posture`` [rad] of the chosen posture, or no posture is left to
     choose. Outside episodes the policy returns ``None``: the flow is exactly the flow without the leaf.
 
-    *Settled*: within ``settle_distance`` [rad] of the chosen posture (its via point behind), when the
-    straight joint-space segment from ``q`` to it keeps every control sphere at least ``settle_clearance``
-    [m] from the obstacles (checked each step until it does), the leaf settles: its metric becomes
-    ``settle_metric_scalar``, large enough to override the collision leaf's barrier (which, at a goal
-    among close obstacles as in a shelf, balances the target's pull 1-2 cm short of it), and the episode
-    holds the posture instead of releasing it. The pull runs along a segment checked against the obstacles
-    as they are: when they change at all (a moving obstacle, a new cloud) the leaf leaves the settled state
-    and checks the segment again at its next step; when the target moves, the episode ends.
+    *Settled*: within ``settle_distance`` [rad] of the chosen posture (its via point behind), when the path
+    that the pull below takes from ``(q, q_dot)`` to it (:func:`~rmp.leaves.postures.spring_path`: the
+    joint spring-damper with gains ``k_p``, ``k_d``, from the present velocity) keeps every control sphere
+    at least ``settle_clearance`` [m] from the obstacles (checked each step until it does; exact while
+    ``settle_distance <= r``, where the pull is linear), the leaf
+    settles: its metric becomes ``settle_metric_scalar``, large enough to override the collision leaf's
+    barrier (which, at a goal among close obstacles as in a shelf, balances the target's pull 1-2 cm short
+    of it), and the episode holds the posture instead of releasing it. The path is checked against the
+    obstacles as they are: when they change at all (a moving obstacle, a new cloud) the leaf leaves the
+    settled state and checks the path again at its next step; when the target moves, the episode ends.
 
     In an episode, with ``e_m = q*_m - q`` (``e_m = q_v - q`` while posture ``m`` has a via point farther
     than ``via_release`` [rad]; within it the via point is dropped):
@@ -120,6 +130,8 @@ class PostureProposal(Leaf):
         self, target, obstacles: Sequence[Primitive] = (), seed: int = 0, weight: float = 1.0, **params
     ):
         super().__init__(JointSpace(), weight, **params)
+        if self.position_gain <= 0.0 or self.damping_gain <= 0.0:
+            raise InvalidGain(f"{self.name}: position_gain and damping_gain must be > 0 (a damped spring)")
         for key in ("n_samples", "n_starts", "max_postures", "stuck_steps"):
             if int(self.params[key]) < 1 or (key == "n_samples" and int(self.n_samples) < 2):
                 raise InvalidGain(f"{self.name}: {key} must be >= {2 if key == 'n_samples' else 1}")
@@ -224,7 +236,7 @@ class PostureProposal(Leaf):
             return None
         far = float(np.linalg.norm(tool - self.target))
         if self.active and not self.settled:
-            self._settle(q)
+            self._settle(q, qd)
         if self.settled:
             pass  # holding the chosen posture (class docstring: settled)
         elif self.active:
@@ -270,12 +282,13 @@ class PostureProposal(Leaf):
         mu = self.settle_metric_scalar if self.settled else self.metric_scalar
         return Samples(y, labels), mu * np.eye(len(q))
 
-    def _settle(self, q) -> None:
-        """Settle on the chosen posture when near it on a segment that clears the obstacles (docstring)."""
+    def _settle(self, q, qd) -> None:
+        """Settle on the chosen posture when near it and the pull's path clears the obstacles (docstring)."""
         m = self.chosen
         if m is None or m in self._vias or np.linalg.norm(self.postures[m] - q) > self.settle_distance:
             return
-        if path_clearance(self._model, q, self.postures[m], self.obstacles) >= self.settle_clearance:
+        path = spring_path(q, qd, self.postures[m], self.position_gain, self.damping_gain)
+        if clearances(self._model, path, self.obstacles).min() >= self.settle_clearance:
             self.settled = True
 
     def _choose(self, q) -> None:

@@ -12,7 +12,9 @@ the collision leaf, the robot model and its control spheres):
 - :func:`path_clearance`: the smallest clearance along the straight joint-space segment between two
   configurations, measured every :data:`PATH_STEP` radians;
 - :func:`via_point`: a configuration through which two straight segments join two configurations clear of
-  the obstacles, found among seeded draws.
+  the obstacles, found among seeded draws;
+- :func:`spring_path`: the configurations a joint-space spring-damper passes through from a configuration
+  and velocity to its rest point (the path of a settling pull, whose clearances :func:`clearances` checks).
 
 On chains of 1-DoF joints (every registered arm) :func:`solve_ik` and :func:`clearances` run compiled
 (:mod:`rmp.leaves.posture_kernels`): the same iterations as the Pinocchio loops kept here for other models,
@@ -252,6 +254,38 @@ def via_point(
         if not checked or fine.max() > best_clear:
             best, best_clear, checked = int(chunk[np.argmax(fine)]), float(fine.max()), True
     return V[best], best_clear
+
+
+def spring_path(
+    q0: np.ndarray, v0: np.ndarray, q1: np.ndarray, k_p: float, k_d: float, decay: float = 1e-3
+) -> np.ndarray:
+    r"""Configurations (N, nq) of ``q_ddot = k_p (q1 - q) - k_d q_dot`` from ``(q0, v0)``, toward ``q1``.
+
+    With ``e = q - q1`` the motion is ``e(t) = f(t) e_0 + g(t) v_0``: for the roots ``l_1, l_2`` of
+    ``s^2 + k_d s + k_p``, ``f = (l_1 e^{l_2 t} - l_2 e^{l_1 t}) / (l_1 - l_2)`` and
+    ``g = (e^{l_1 t} - e^{l_2 t}) / (l_1 - l_2)`` (real parts when the roots are complex; a double root
+    ``l``: ``f = (1 - l t) e^{l t}``, ``g = t e^{l t}``). Sampled at ``N`` times evenly spaced on ``(0, T]``,
+    ``T`` the time in which the slower mode decays to ``decay`` (``e^{Re(l) T} = decay``), with ``N`` such
+    that consecutive configurations are at most :data:`PATH_STEP` apart (at least 16), followed by ``q1``.
+    ``k_p`` [1/s^2] and ``k_d`` [1/s] are positive.
+    """
+    root = complex(k_d * k_d - 4.0 * k_p) ** 0.5
+    l1, l2 = (-k_d + root) / 2.0, (-k_d - root) / 2.0
+    horizon = float(np.log(decay) / max(l1.real, l2.real))
+    e0, v0 = np.asarray(q0, dtype=float) - q1, np.asarray(v0, dtype=float)
+    count = 16
+    while True:
+        t = np.arange(1, count + 1) * (horizon / count)
+        if abs(root) <= 1e-9 * k_d:
+            decayed = np.exp(-0.5 * k_d * t)
+            f, g = (1.0 + 0.5 * k_d * t) * decayed, t * decayed
+        else:
+            x1, x2 = np.exp(l1 * t), np.exp(l2 * t)
+            f, g = ((l1 * x2 - l2 * x1) / (l1 - l2)).real, ((x1 - x2) / (l1 - l2)).real
+        path = np.vstack([q0, q1 + f[:, None] * e0 + g[:, None] * v0, q1])
+        if np.linalg.norm(np.diff(path, axis=0), axis=1).max() <= PATH_STEP:
+            return path[1:]
+        count *= 2
 
 
 def _points(length: float) -> int:

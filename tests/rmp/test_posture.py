@@ -204,6 +204,8 @@ def test_posture_parameters_are_validated():
         rmp.leaves.PostureProposal(TARGET, [WALL], n_samples=1)
     with pytest.raises(rmp.errors.InvalidGain, match="via_points"):
         rmp.leaves.PostureProposal(TARGET, [WALL], via_points=-1)
+    with pytest.raises(rmp.errors.InvalidGain, match="damping_gain must be > 0"):
+        rmp.leaves.PostureProposal(TARGET, [WALL], damping_gain=0.0)
     with pytest.raises(rmp.errors.InvalidGain, match="unknown parameter"):
         rmp.leaves.PostureProposal(TARGET, [WALL], ways=2)
     with pytest.raises(rmp.errors.ShapeError):
@@ -267,3 +269,55 @@ def test_the_settled_state_ends_when_an_obstacle_or_the_target_moves():
     assert leaf.settled  # checked again against the obstacles as they are now
     leaf.set_target(leaf.target + [0.0, 0.0, 0.001])
     assert not leaf.settled and not leaf.active
+
+
+@pytest.mark.parametrize(("k_p", "k_d"), [(30.0, 10.0), (25.0, 10.0), (10.0, 10.0)])
+def test_spring_path_is_the_damped_spring_from_the_present_velocity(k_p, k_d):
+    """Under-, critically and over-damped: the closed form against an ODE solver, spaced by PATH_STEP."""
+    from scipy.integrate import solve_ivp
+
+    from rmp.leaves.postures import PATH_STEP, spring_path
+
+    rng = np.random.default_rng(5)
+    q0, v0, q1 = 0.3 * rng.standard_normal(7), rng.standard_normal(7), rng.standard_normal(7)
+    path = spring_path(q0, v0, q1, k_p, k_d)
+    slow = max(r.real for r in np.roots([1.0, k_d, k_p]))
+    times = np.arange(1, len(path)) * (np.log(1e-3) / slow) / (len(path) - 1)
+
+    def spring(_, x):
+        return np.concatenate([x[7:], k_p * (q1 - x[:7]) - k_d * x[7:]])
+
+    start = np.concatenate([q0, v0])
+    exact = solve_ivp(spring, (0.0, times[-1]), start, t_eval=times, rtol=1e-11, atol=1e-12)
+    np.testing.assert_allclose(path[:-1], exact.y[:7].T, atol=1e-8)
+    np.testing.assert_array_equal(path[-1], q1)
+    steps = np.linalg.norm(np.diff(np.vstack([q0, path]), axis=0), axis=1)
+    assert steps.max() <= PATH_STEP and len(path) >= 17
+
+
+def test_the_leaf_settles_only_if_the_path_from_its_velocity_clears_the_obstacles():
+    """A ball beside the straight segment, where the spring's swing from a fast start passes: no settling."""
+    from rmp.leaves.postures import spring_path
+
+    robot = robots.load("panda")
+    leaf = rmp.leaves.PostureProposal(TARGET, [WALL])
+    rmp.Flow(robot, leaves=[leaf, rmp.leaves.Damping()])
+    model, goal = PostureModel(robot), robot.home.copy()
+    q, v = goal + np.array([0.25, 0, 0, 0, 0, 0, 0]), np.array([0, 0, 0, 0, 0, 0, 0.0])
+    v[3] = -2.0  # the elbow swings out, then back to the goal
+    swing = spring_path(q, v, goal, leaf.position_gain, leaf.damping_gain)
+    straight = q + np.linspace(0.0, 1.0, 64)[:, None] * (goal - q)
+    centres = np.array([model.sphere_centres(c) for c in swing])  # (N, S, 3)
+    line = np.array([model.sphere_centres(c) for c in straight])
+    # each swing sphere's distance to every sphere surface on the straight segment, (N, S)
+    gaps = np.linalg.norm(centres[:, :, None, None] - line[None, None], axis=-1) - model.radii
+    k, s = np.unravel_index(np.argmax(gaps.min(axis=(2, 3))), gaps.shape[:2])
+    ball = rmp.Sphere(centres[k, s], 0.01)
+    leaf.update([ball])
+    assert path_clearance(model, q, goal, leaf.obstacles) >= leaf.settle_clearance  # the segment clears it
+    assert clearances(model, swing, leaf.obstacles).min() < 0.0  # the swing does not
+    leaf.postures, leaf.chosen, leaf.active = goal[None], 0, True
+    leaf._settle(q, v)
+    assert not leaf.settled
+    leaf._settle(q, np.zeros(robot.nv))  # at rest the pull runs along the segment: it clears the ball
+    assert leaf.settled
