@@ -94,6 +94,15 @@ PICTURES = [
         ["--duration", "0.6"],
     ),
     Picture(
+        "shelf_settle",
+        "docs/gallery/shelf_settle.png",
+        "A generated shelf whose target leaves the xArm7's hand less room than the collision barrier's "
+        "standoff: the posture proposal settles on a collision-free posture along a checked joint path and "
+        "puts the hand on the target; without settling it stops 1.5 cm short.",
+        ["run", "docs/gallery/clutter-xarm7-4242-4.toml", "--ghosts", "3", "--snapshot", "{out}"],
+        ["--duration", "0.6"],
+    ),
+    Picture(
         "robot_spheres",
         "docs/robot_spheres.png",
         "The UR5, loaded by its URDF path, with its fitted control spheres.",
