@@ -132,6 +132,10 @@ class PostureProposal(Leaf):
         super().__init__(JointSpace(), weight, **params)
         if self.position_gain <= 0.0 or self.damping_gain <= 0.0:
             raise InvalidGain(f"{self.name}: position_gain and damping_gain must be > 0 (a damped spring)")
+        if self.settle_distance < 0.0 or self.settle_metric_scalar <= 0.0:
+            raise InvalidGain(
+                f"{self.name}: settle_distance must be >= 0 (0: never settles) and settle_metric_scalar > 0"
+            )
         for key in ("n_samples", "n_starts", "max_postures", "stuck_steps"):
             if int(self.params[key]) < 1 or (key == "n_samples" and int(self.n_samples) < 2):
                 raise InvalidGain(f"{self.name}: {key} must be >= {2 if key == 'n_samples' else 1}")

@@ -206,6 +206,9 @@ def test_posture_parameters_are_validated():
         rmp.leaves.PostureProposal(TARGET, [WALL], via_points=-1)
     with pytest.raises(rmp.errors.InvalidGain, match="damping_gain must be > 0"):
         rmp.leaves.PostureProposal(TARGET, [WALL], damping_gain=0.0)
+    for bad in ({"settle_distance": -0.1}, {"settle_metric_scalar": 0.0}):
+        with pytest.raises(rmp.errors.InvalidGain, match="settle_distance must be >= 0"):
+            rmp.leaves.PostureProposal(TARGET, [WALL], **bad)
     with pytest.raises(rmp.errors.InvalidGain, match="unknown parameter"):
         rmp.leaves.PostureProposal(TARGET, [WALL], ways=2)
     with pytest.raises(rmp.errors.ShapeError):

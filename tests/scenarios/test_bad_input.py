@@ -80,6 +80,11 @@ CASES = [
         ["leaves.target_rmp.accel_p_gian", "accel_p_gain"],
     ),
     (
+        "posture_settle_distance_negative",
+        ("radius = 0.05\n", "radius = 0.05\n[leaves.posture_rmp]\nsettle_distance = -1.0\n"),
+        ["leaves.posture_rmp", "settle_distance must be >= 0"],
+    ),
+    (
         "motion_two_kinds",
         ("radius = 0.05", "radius = 0.05\nmotion = { velocity = [0, 1, 0], waypoints = [[0, 0, 1]] }"),
         ["obstacles[0].motion", "exactly one"],
