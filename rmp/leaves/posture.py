@@ -68,10 +68,10 @@ class PostureProposal(Leaf):
     that the pull below takes from ``(q, q_dot)`` to it (:func:`~rmp.leaves.postures.spring_path`: the
     joint spring-damper with gains ``k_p``, ``k_d``, from the present velocity) keeps every control sphere
     at least ``settle_clearance`` [m] from the obstacles (checked each step until it does; exact while
-    ``settle_distance <= r``, where the pull is linear), the leaf
-    settles: its metric becomes ``settle_metric_scalar``, large enough to override the collision leaf's
-    barrier (which, at a goal among close obstacles as in a shelf, balances the target's pull 1-2 cm short
-    of it), and the episode holds the posture instead of releasing it. The path is checked against the
+    ``settle_distance <= r``, where the pull is linear), the leaf settles: its metric becomes
+    ``settle_metric_scalar``, large enough to override the collision leaf's barrier (which, at a goal among
+    close obstacles as in a shelf, balances the target's pull 1-2 cm short of it), and the episode holds
+    the posture instead of releasing it. The path is checked against the
     obstacles as they are: when they change at all (a moving obstacle, a new cloud) the leaf leaves the
     settled state and checks the path again at its next step; when the target moves, the episode ends.
 
