@@ -22,6 +22,7 @@ from rmp.leaves.postures import (
     PostureModel,
     clearances,
     distinct,
+    nearest_turns,
     path_clearance,
     solve_ik,
     spring_path,
@@ -207,7 +208,7 @@ class PostureProposal(Leaf):
         starts = np.clip(np.vstack([q, self._home, near, far]), pm.low, pm.high)[:count]
         Q, errors = solve_ik(pm, self.target, starts, self.obstacles, self.ik_margin)
         good = errors < self.ik_tolerance
-        Q = Q[good]
+        Q = nearest_turns(pm, Q[good], q)
         if len(Q):
             clear = clearances(pm, Q, self.obstacles)
             floor = self.posture_clearance if (clear >= self.posture_clearance).any() else self.min_clearance

@@ -7,6 +7,8 @@ the collision leaf, the robot model and its control spheres):
   (``J`` the tool's linear Jacobian), clipped to the joint limits, from several seeded starts;
 - :func:`clearances`: the smallest clearance ``min_so phi_o(c_s(q)) - r_s`` [m] of the control spheres of
   configurations ``q`` to the obstacles;
+- :func:`nearest_turns`: each solution's revolute joints turned by whole turns (the same placements) to
+  lie nearest a reference configuration, within the limits;
 - :func:`distinct`: a greedy clustering, nearest to a reference configuration first, that keeps solutions
   at least a joint distance apart (one representative per posture);
 - :func:`path_clearance`: the smallest clearance along the straight joint-space segment between two
@@ -49,6 +51,8 @@ class PostureModel:
         # continuous joints (infinite limits): one turn either way
         self.low = np.maximum(low, -2.0 * np.pi) + limit_margin
         self.high = np.minimum(high, 2.0 * np.pi) - limit_margin
+        #: configuration indices of the 1-DoF revolute joints (``q_j``, ``q_j + 2 pi``: the same placements)
+        self.revolute = _revolute_indices(self.model)
         spheres = robot.spheres
         self.sphere_frames = np.asarray(spheres.frame_ids, dtype=int)
         self.sphere_centers = np.asarray(spheres.centers, dtype=float)
@@ -152,6 +156,39 @@ def solve_ik(
 
 
 _NO_OBSTACLES = distance.pack([])
+
+
+def _revolute_indices(model: pin.Model) -> np.ndarray:
+    """Configuration indices of ``model``'s 1-DoF joints whose motion subspace is a pure rotation."""
+    found = []
+    for joint in model.joints[1:]:
+        if joint.nq != 1 or joint.nv != 1:
+            continue
+        joint_data = joint.createData()
+        joint.calc(joint_data, np.zeros(model.nq))
+        S = np.asarray(joint_data.S, dtype=float).reshape(6)
+        if np.allclose(S[:3], 0.0):
+            found.append(joint.idx_q)
+    return np.array(found, dtype=int)
+
+
+def nearest_turns(pm: PostureModel, Q: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """``Q`` (N, nq) with each revolute joint turned by ``2 pi k`` to lie nearest ``reference`` (nq,).
+
+    A revolute joint at ``q_j`` and at ``q_j + 2 pi k`` puts every link at the same placement, so the tool
+    error and the clearances stay the same; of the turns ``k`` that keep ``q_j`` within the limits
+    (``pm.low``, ``pm.high``), the one nearest ``reference_j`` is taken (``k = 0`` when none is nearer).
+    On an arm whose joints turn +-2 pi (the UR5's, the xArm7's) a solution from a far start can be a whole
+    turn away from the same posture near ``reference``.
+    """
+    out = np.array(Q, dtype=float)
+    for j in pm.revolute:
+        turns = out[:, j, None] + 2.0 * np.pi * np.arange(-2, 3)[None, :]  # (N, 5): k = -2 .. 2
+        gap = np.abs(turns - reference[j])
+        gap[(turns < pm.low[j]) | (turns > pm.high[j])] = np.inf
+        gap[:, 2] = np.minimum(gap[:, 2], np.abs(out[:, j] - reference[j]))  # k = 0 is always allowed
+        out[:, j] = turns[np.arange(len(out)), np.argmin(gap, axis=1)]
+    return out
 
 
 def _capped(dq: np.ndarray, largest: float = 0.5) -> np.ndarray:

@@ -8,7 +8,15 @@ import pytest
 import rmp
 import robots
 from rmp.geometry.obstacle_set import ObstacleSet
-from rmp.leaves.postures import PostureModel, clearances, distinct, path_clearance, solve_ik, via_point
+from rmp.leaves.postures import (
+    PostureModel,
+    clearances,
+    distinct,
+    nearest_turns,
+    path_clearance,
+    solve_ik,
+    via_point,
+)
 
 WALL = rmp.Box([0.50, 0.0, 0.40], [0.015, 0.15, 0.20])
 TARGET = np.array([0.66, 0.0, 0.40])
@@ -153,6 +161,45 @@ def test_distinct_keeps_the_nearest_of_each_cluster():
     Q = np.array([[0.0, 0.0], [0.1, 0.0], [2.0, 0.0], [2.05, 0.1], [5.0, 0.0]])
     assert distinct(Q, np.zeros(2), 1.0, 10).tolist() == [0, 2, 4]
     assert distinct(Q, np.array([5.0, 0.0]), 1.0, 2).tolist() == [4, 3]
+
+
+@pytest.mark.parametrize("arm", ["panda", "xarm7", "ur5-by-path"])
+def test_nearest_turns_give_the_same_placements_a_whole_turn_nearer(arm):
+    """Whole turns of the revolute joints: same tool and spheres, each joint at its nearest allowed turn."""
+    robot = load(arm)
+    model = PostureModel(robot)
+    rng = np.random.default_rng(11)
+    Q = rng.uniform(model.low, model.high, (200, robot.nq))
+    reference = rng.uniform(model.low, model.high)
+    turned = nearest_turns(model, Q, reference)
+    turns = (turned - Q) / (2.0 * np.pi)
+    np.testing.assert_allclose(turns, np.round(turns), atol=1e-12)
+    assert (turned >= model.low).all() and (turned <= model.high).all()
+    for q, t in zip(Q[:20], turned[:20], strict=True):
+        np.testing.assert_allclose(model.tool(t), model.tool(q), atol=1e-12)
+        np.testing.assert_allclose(model.sphere_centres(t), model.sphere_centres(q), atol=1e-12)
+    for k in (-1.0, 1.0):  # no other turn within the limits is nearer the reference
+        other = turned + 2.0 * np.pi * k
+        allowed = (other >= model.low) & (other <= model.high)
+        assert (np.abs(other - reference)[allowed] >= np.abs(turned - reference)[allowed]).all()
+    full = (model.high - model.low) > 2.0 * np.pi
+    assert full.any() == (arm != "panda")  # the Panda's joints turn less than a turn: nothing changes
+    np.testing.assert_array_equal(turned[:, ~full], Q[:, ~full])
+    assert (np.abs(turned - Q) > 1.0).any() == full.any()  # some were turned where a turn fits
+
+
+def test_postures_from_far_starts_are_the_turn_nearest_the_arm():
+    """The UR5 (loaded by path): no posture is a whole turn of a joint away from a nearer equivalent."""
+    robot = load("ur5-by-path")
+    obstacles, target = trap("ur5")
+    leaf = rmp.leaves.PostureProposal(target, obstacles, seed=3, n_starts=64)
+    flow_with(robot, obstacles, target, [leaf])
+    q = np.asarray(robot.home, dtype=float)
+    postures = leaf.solve(q)
+    model = PostureModel(robot)
+    assert len(postures)
+    np.testing.assert_array_equal(nearest_turns(model, postures, q), postures)
+    assert (np.abs(postures - q) <= np.pi + 1e-12).all()
 
 
 @pytest.mark.parametrize("arm", ["panda", "ur5-by-path"])
