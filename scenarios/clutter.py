@@ -14,7 +14,10 @@ position ``p0``, heading ``h`` and length unit ``ell``, :func:`scenarios.traps.a
   below ``p0``; the target inside, just below the rim; 0-7 objects around it.
 
 Every obstacle keeps 0.06 m from the target and 2 cm from the arm's control spheres at the start
-(:func:`scenarios.suite.start_clearance`); a draw that fails is drawn again.
+(:func:`scenarios.suite.start_clearance`), and some posture puts the tool on the target with every control
+sphere clear of the obstacles (the goal clearance of :mod:`scenarios.goal_clearance` is at least
+:data:`GOAL_CLEARANCE_M`: a target no posture reaches without a collision is a scene no method can solve);
+a draw that fails any of these is drawn again.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ import numpy as np
 from rmp.geometry import Box, Capsule, Sphere
 from scenarios.generators import generator, start_clearance
 from scenarios.obstacles import point_distance
-from scenarios.robot_source import label, slug
+from scenarios.robot_source import label, load_robot, slug
 from scenarios.schema import RobotFile, Scenario
 from scenarios.traps import arm_frame
 
@@ -32,6 +35,8 @@ KINDS = ("tabletop", "shelf", "bin")
 
 #: Smallest distance [m] of any obstacle to the target.
 TARGET_CLEARANCE_M = 0.06
+#: Smallest goal clearance [m] (:func:`scenarios.goal_clearance.goal_clearance`) of a scene.
+GOAL_CLEARANCE_M = 0.0
 
 
 def _frame(robot: str | RobotFile):
@@ -144,11 +149,24 @@ def _bin(rng, robot):
     return specs, target
 
 
+def _goal_clear(robot: str | RobotFile, primitives, target: np.ndarray, floor_m: float) -> bool:
+    """Whether some posture puts the tool on ``target`` with the control spheres ``floor_m`` [m] clear."""
+    from scenarios.goal_clearance import goal_clearance
+
+    clearance = goal_clearance(load_robot(robot), primitives, target).clearance_m
+    return bool(clearance >= floor_m)  # nan (no posture reaches the target): False
+
+
 BUILDERS = {"tabletop": _tabletop, "shelf": _shelf, "bin": _bin}
 
 
-def clutter_scene(seed: int, i: int, robot: str | RobotFile = "panda") -> tuple[str, list[dict], np.ndarray]:
-    """Kind, obstacle specs (5-12) and target of scenario ``i`` (see the module docstring)."""
+def clutter_scene(
+    seed: int, i: int, robot: str | RobotFile = "panda", goal_clearance_m: float | None = GOAL_CLEARANCE_M
+) -> tuple[str, list[dict], np.ndarray]:
+    """Kind, obstacle specs (5-12) and target of scenario ``i`` (see the module docstring).
+
+    ``goal_clearance_m=None`` skips the goal check (the draw the check starts from).
+    """
     rng = np.random.default_rng([seed, i, 7])
     kind = KINDS[i % 3]
     for _ in range(200):
@@ -158,6 +176,8 @@ def clutter_scene(seed: int, i: int, robot: str | RobotFile = "panda") -> tuple[
         if len(primitives) != len(specs) or not 5 <= len(specs) <= 12:
             continue
         if target[2] < 0.05 or start_clearance(robot, primitives) < 0.02:
+            continue
+        if goal_clearance_m is not None and not _goal_clear(robot, primitives, target, goal_clearance_m):
             continue
         return kind, specs, target
     raise RuntimeError(f"no clutter scene clear of {robot} for seed {seed}, scenario {i}")

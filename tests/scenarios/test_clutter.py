@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from scenarios.build import build_flow
+from scenarios.clutter import GOAL_CLEARANCE_M
 from scenarios.goal_clearance import scenario_goal_clearance
 from scenarios.obstacles import point_distance
 from scenarios.suite import generate, start_clearance
@@ -22,8 +23,27 @@ def test_clutter_scenes_are_seeded_cluttered_and_clear_of_target_and_arm(arm):
         target = np.asarray(scenario.targets[0].position)
         assert min(point_distance(p, target) for p in setup.obstacles) >= 0.06
         assert start_clearance(arm, setup.obstacles) >= 0.02
+        assert scenario_goal_clearance(scenario) >= GOAL_CLEARANCE_M
     assert generate("clutter", 1, seed=10, robot=arm)[0].model_dump() != a[0].model_dump()
     assert generate("clutter", 3, seed=9, robot=arm)[0].model_dump() == a[0].model_dump()
+
+
+def test_a_draw_whose_target_no_posture_reaches_clear_of_the_obstacles_is_drawn_again():
+    """The UR5's bin 5 of seed 4242: its first draw has no collision-free posture at the target."""
+    from scenarios.clutter import _primitive, clutter_scene
+    from scenarios.goal_clearance import goal_clearance
+    from scenarios.robot_source import load_robot
+
+    robot = load_robot("ur5")
+    unchecked, checked = clutter_scene(4242, 5, "ur5", goal_clearance_m=None), clutter_scene(4242, 5, "ur5")
+    assert unchecked[0] == checked[0] == "bin" and str(unchecked) != str(checked)
+    for _, specs, target in (unchecked, checked):
+        assert min(point_distance(_primitive(spec), target) for spec in specs) >= 0.06
+    before = goal_clearance(robot, [_primitive(spec) for spec in unchecked[1]], unchecked[2])
+    after = goal_clearance(robot, [_primitive(spec) for spec in checked[1]], checked[2])
+    assert before.clearance_m < 0.0 <= after.clearance_m
+    # a scene the check passes at once is the draw it starts from
+    assert str(clutter_scene(4242, 4, "ur5")) == str(clutter_scene(4242, 4, "ur5", goal_clearance_m=None))
 
 
 def test_clutter_of_an_arm_loaded_by_path_is_that_of_the_same_arm_by_name():
