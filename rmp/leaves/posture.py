@@ -40,13 +40,15 @@ class PostureProposal(Leaf):
     clearance push in the tool's null space (:func:`rmp.leaves.postures.solve_ik`, ``margin = ik_margin``
     [m]) from ``n_starts`` starts (the present configuration, the robot's home, seeded draws about the
     present configuration with deviation ``start_spread`` [rad], seeded uniform draws within the joint
-    limits); the solutions within ``ik_tolerance`` [m] of the target whose control spheres clear every
-    obstacle by ``posture_clearance`` [m] (by ``min_clearance`` [m] when none does: a target among close
-    obstacles, as in a bin or a shelf) are clustered (:func:`~rmp.leaves.postures.distinct`,
-    ``separation`` [rad], at most ``max_postures``, nearest to the present configuration first) into the
-    postures ``q*_m`` (labels ``m = 0, 1, ...``). The solve runs inside the control step where it is first
-    needed: 1.5-3 ms for 32 starts on the registered arms (compiled; the compiled code is loaded when the leaf
-    is bound), once per target, not per step.
+    limits); the solutions within ``ik_tolerance`` [m] of the target, each revolute joint turned by whole
+    turns to lie nearest the present configuration (:func:`~rmp.leaves.postures.nearest_turns`: the same
+    placements; a joint that turns +-2 pi, as on the UR5 and the xArm7, can otherwise land a turn away),
+    whose control spheres clear every obstacle by ``posture_clearance`` [m] (by ``min_clearance`` [m] when
+    none does: a target among close obstacles, as in a bin or a shelf) are clustered
+    (:func:`~rmp.leaves.postures.distinct`, ``separation`` [rad], at most ``max_postures``, nearest to the
+    present configuration first) into the postures ``q*_m`` (labels ``m = 0, 1, ...``). The solve runs
+    inside the control step where it is first needed: 1.5-3 ms for 32 starts on the registered arms
+    (compiled; the compiled code is loaded when the leaf is bound), once per target, not per step.
 
     *Stuck*: the tool has come no closer to the target than ``stuck_progress`` [m] over ``stuck_steps``
     control steps, is farther than ``reach_distance`` [m] from it, and a control sphere's surface is within
