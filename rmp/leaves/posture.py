@@ -37,18 +37,20 @@ class PostureProposal(Leaf):
     Task map: ``x = q`` (nv,), ``J = I``, ``Jdot q_dot = 0`` (:class:`rmp.maps.JointSpace`).
 
     *Postures*: once per target and obstacle set (when first needed), position IK for the target with a
-    clearance push in the tool's null space (:func:`rmp.leaves.postures.solve_ik`, ``margin = ik_margin``
-    [m]) from ``n_starts`` starts (the present configuration, the robot's home, seeded draws about the
-    present configuration with deviation ``start_spread`` [rad], seeded uniform draws within the joint
-    limits); the solutions within ``ik_tolerance`` [m] of the target, each revolute joint turned by whole
-    turns to lie nearest the present configuration (:func:`~rmp.leaves.postures.nearest_turns`: the same
-    placements; a joint that turns +-2 pi, as on the UR5 and the xArm7, can otherwise land a turn away),
-    whose control spheres clear every obstacle by ``posture_clearance`` [m] (by ``min_clearance`` [m] when
-    none does: a target among close obstacles, as in a bin or a shelf) are clustered
-    (:func:`~rmp.leaves.postures.distinct`, ``separation`` [rad], at most ``max_postures``, nearest to the
-    present configuration first) into the postures ``q*_m`` (labels ``m = 0, 1, ...``). The solve runs
-    inside the control step where it is first needed: 1.5-3 ms for 32 starts on the registered arms
-    (compiled; the compiled code is loaded when the leaf is bound), once per target, not per step.
+    clearance push in the tool's null space (:func:`rmp.leaves.postures.solve_ik`, ``margin = ik_margin`` [m],
+    ``ik_clear_iterations`` steps: a start whose IK ends with the arm among the obstacles, as from a
+    configuration stuck at them, needs more than 40 to come clear) from ``n_starts`` starts (the present
+    configuration, the robot's home, seeded draws about the present configuration with deviation
+    ``start_spread`` [rad], seeded uniform draws within the joint limits); the solutions within
+    ``ik_tolerance`` [m] of the target, each revolute joint turned by whole turns to lie nearest the present
+    configuration (:func:`~rmp.leaves.postures.nearest_turns`: the same placements; a joint that turns +-2 pi,
+    as on the UR5 and the xArm7, can otherwise land a turn away), whose control spheres clear every obstacle
+    by ``posture_clearance`` [m] (by ``min_clearance`` [m] when none does: a target among close obstacles, as
+    in a bin or a shelf) are clustered (:func:`~rmp.leaves.postures.distinct`, ``separation`` [rad], at most
+    ``max_postures``, nearest to the present configuration first) into the postures ``q*_m`` (labels ``m = 0,
+    1, ...``). The solve runs inside the control step where it is first needed: 7-8 ms for 32 starts on the
+    registered arms on a loaded machine (2.5-3 ms with 40 push steps; compiled, and the compiled code is
+    loaded when the leaf is bound), once per target, not per step.
 
     *Stuck*: the tool has come no closer to the target than ``stuck_progress`` [m] over ``stuck_steps``
     control steps, is farther than ``reach_distance`` [m] from it, and a control sphere's surface is within
@@ -107,6 +109,7 @@ class PostureProposal(Leaf):
         "posture_clearance": 0.015,
         "min_clearance": 0.005,
         "ik_margin": 0.06,
+        "ik_clear_iterations": 150,
         "start_spread": 0.7,
         "separation": 0.8,
         "max_postures": 4,
@@ -146,6 +149,8 @@ class PostureProposal(Leaf):
         self.rng = np.random.default_rng(seed)
         if int(self.via_points) < 0:
             raise InvalidGain(f"{self.name}: via_points must be >= 0 (0: no via points)")
+        if int(self.ik_clear_iterations) < 0:
+            raise InvalidGain(f"{self.name}: ik_clear_iterations must be >= 0 (0: no clearance push)")
         self._via_rng = np.random.default_rng([self.seed, 1])  # its own stream: the samples' stay the same
         self._vias: dict[int, np.ndarray] = {}
         self.settled = False
@@ -208,7 +213,8 @@ class PostureProposal(Leaf):
             np.maximum(pm.low, -np.pi), np.minimum(pm.high, np.pi), (count - 2 - len(near), len(q))
         )
         starts = np.clip(np.vstack([q, self._home, near, far]), pm.low, pm.high)[:count]
-        Q, errors = solve_ik(pm, self.target, starts, self.obstacles, self.ik_margin)
+        iterations = int(self.ik_clear_iterations)
+        Q, errors = solve_ik(pm, self.target, starts, self.obstacles, self.ik_margin, 60, iterations)
         good = errors < self.ik_tolerance
         Q = nearest_turns(pm, Q[good], q)
         if len(Q):
