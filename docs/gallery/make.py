@@ -89,7 +89,7 @@ PICTURES = [
         "posture_escape",
         "docs/gallery/posture_escape.png",
         "A generated trap where the tool's and the body's ways around the wall stall: the posture proposal "
-        "takes the Panda to a collision-free IK posture for the target, through a via point around the wall.",
+        "takes the Panda over the wall's top to a collision-free IK posture whose hand reaches the target.",
         ["run", "docs/gallery/trap-panda-4242-7.toml", "--ghosts", "3", "--snapshot", "{out}"],
         ["--duration", "0.6"],
     ),

@@ -251,6 +251,8 @@ def test_posture_parameters_are_validated():
         rmp.leaves.PostureProposal(TARGET, [WALL], n_samples=1)
     with pytest.raises(rmp.errors.InvalidGain, match="via_points"):
         rmp.leaves.PostureProposal(TARGET, [WALL], via_points=-1)
+    with pytest.raises(rmp.errors.InvalidGain, match="ik_clear_iterations must be >= 0"):
+        rmp.leaves.PostureProposal(TARGET, [WALL], ik_clear_iterations=-1)
     with pytest.raises(rmp.errors.InvalidGain, match="damping_gain must be > 0"):
         rmp.leaves.PostureProposal(TARGET, [WALL], damping_gain=0.0)
     for bad in ({"settle_distance": -0.1}, {"settle_metric_scalar": 0.0}):
@@ -289,6 +291,26 @@ def _settle_loop(arm: str, index: int, steps: int = 4000, **posture):
         if k % 10 == 0:
             low = min(low, float(clearances(model, q[None], obstacles)[0]))
     return setup, leaf, (q, v), float(np.linalg.norm(model.tool(q) - setup.goals[0].position)), low
+
+
+@pytest.mark.parametrize("arm", ["ur5", "ur5-by-path"])
+def test_the_clearance_push_brings_starts_stuck_among_obstacles_clear(arm):
+    """The UR5's clutter scene 7 (seed 4242) where the arm stalls: 40 push steps leave only a far posture."""
+    setup, leaf, (q, _), _, _ = _settle_loop(arm, 7, steps=1500, stuck_steps=10**9)
+    model, obstacles = PostureModel(setup.robot), ObstacleSet(setup.obstacles)
+    target = setup.goals[0].position
+    postures = {}
+    for iterations in (40, leaf.ik_clear_iterations):
+        leaf.ik_clear_iterations = iterations
+        postures[iterations] = leaf.solve(q)
+        assert len(postures[iterations])
+        assert (clearances(model, postures[iterations], obstacles) >= leaf.min_clearance).all()
+        for p in postures[iterations]:
+            assert np.linalg.norm(model.tool(p) - target) < leaf.ik_tolerance
+    assert leaf.ik_clear_iterations == 150
+    nearest = {k: float(np.linalg.norm(P - q, axis=1).min()) for k, P in postures.items()}
+    assert nearest[40] > 4.0 and nearest[150] < 2.5, nearest
+    assert (clearances(model, postures[150], obstacles) >= leaf.posture_clearance).all()
 
 
 #: (arm, clutter scene of seed 4242): goals that leave the control spheres less room than the barrier does

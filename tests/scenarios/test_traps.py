@@ -205,17 +205,18 @@ def test_posture_proposal_solves_traps_the_tool_and_body_proposals_fail(arm, ind
     assert escaped["success"] and escaped["collisions"] == 0
 
 
-#: (arm, trap index) of seed 4242 that the posture proposal solves only through a via point
-VIA_ESCAPES = [("panda", 7), ("ur5", 37)]
+#: (arm, seed, trap) that the posture method solves only with via points
+VIA_ESCAPES = [("panda", 7, 26)]
+VIA_IDS = [f"{a}-{s}-{i}" for a, s, i in VIA_ESCAPES]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("arm", "index"), VIA_ESCAPES, ids=[f"{a}-{i}" for a, i in VIA_ESCAPES])
-def test_posture_via_points_solve_traps_the_straight_posture_pull_fails(arm, index):
+@pytest.mark.parametrize(("arm", "seed", "index"), VIA_ESCAPES, ids=VIA_IDS)
+def test_posture_via_points_solve_traps_the_straight_posture_pull_fails(arm, seed, index):
     from scenarios.runner import run_scenario
 
     scenario = with_method(
-        generate("traps", index + 1, seed=4242, robot=arm)[index], "wasserstein-sample-4way-body-posture"
+        generate("traps", index + 1, seed=seed, robot=arm)[index], "wasserstein-sample-4way-body-posture"
     )
     straight = scenario.model_copy(update={"leaves": {**scenario.leaves, "posture_rmp": {"via_points": 0}}})
     stalled, escaped = run_scenario(straight).metrics, run_scenario(scenario).metrics
