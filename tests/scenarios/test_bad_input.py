@@ -85,6 +85,11 @@ CASES = [
         ["leaves.posture_rmp", "settle_distance must be >= 0"],
     ),
     (
+        "posture_ik_clear_iterations_negative",
+        ("radius = 0.05\n", "radius = 0.05\n[leaves.posture_rmp]\nik_clear_iterations = -5\n"),
+        ["leaves.posture_rmp", "ik_clear_iterations must be >= 0"],
+    ),
+    (
         "motion_two_kinds",
         ("radius = 0.05", "radius = 0.05\nmotion = { velocity = [0, 1, 0], waypoints = [[0, 0, 1]] }"),
         ["obstacles[0].motion", "exactly one"],
