@@ -48,7 +48,7 @@ class PostureProposal(Leaf):
     by ``posture_clearance`` [m] (by ``min_clearance`` [m] when none does: a target among close obstacles, as
     in a bin or a shelf) are clustered (:func:`~rmp.leaves.postures.distinct`, ``separation`` [rad], at most
     ``max_postures``, nearest to the present configuration first) into the postures ``q*_m`` (labels ``m = 0,
-    1, ...``). The solve runs inside the control step where it is first needed: 7-8 ms for 32 starts on the
+    1, ...``). The solve runs inside the control step where it is first needed: 7-7.5 ms for 32 starts on the
     registered arms on a loaded machine (2.5-3 ms with 40 push steps; compiled, and the compiled code is
     loaded when the leaf is bound), once per target, not per step.
 
