@@ -186,7 +186,7 @@ def nearest_turns(pm: PostureModel, Q: np.ndarray, reference: np.ndarray) -> np.
         turns = out[:, j, None] + 2.0 * np.pi * np.arange(-2, 3)[None, :]  # (N, 5): k = -2 .. 2
         gap = np.abs(turns - reference[j])
         gap[(turns < pm.low[j]) | (turns > pm.high[j])] = np.inf
-        gap[:, 2] = np.minimum(gap[:, 2], np.abs(out[:, j] - reference[j]))  # k = 0 is always allowed
+        gap[:, 2] = np.abs(out[:, j] - reference[j])  # k = 0 (no turn) is always allowed
         out[:, j] = turns[np.arange(len(out)), np.argmin(gap, axis=1)]
     return out
 

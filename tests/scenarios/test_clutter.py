@@ -47,9 +47,12 @@ def test_a_draw_whose_target_no_posture_reaches_clear_of_the_obstacles_is_drawn_
 
 
 def test_clutter_of_an_arm_loaded_by_path_is_that_of_the_same_arm_by_name():
+    from scenarios.clutter import clutter_scene
     from tests.scenarios.test_traps import ur5_by_path
 
-    by_path, by_name = generate("clutter", 3, seed=9, robot=ur5_by_path()), generate("clutter", 3, 9, "ur5")
+    by_path, by_name = generate("clutter", 6, seed=9, robot=ur5_by_path()), generate("clutter", 6, 9, "ur5")
+    unchecked = clutter_scene(9, 5, ur5_by_path(), goal_clearance_m=None)
+    assert str(unchecked) != str(clutter_scene(9, 5, ur5_by_path()))  # scene 5: drawn again by the goal check
     fields = {"name", "robot", "description"}
     for i, (a, b) in enumerate(zip(by_path, by_name, strict=True)):
         assert a.name == f"clutter-ur5_robot-9-{i}" and ur5_by_path().urdf in a.description
