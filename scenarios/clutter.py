@@ -36,7 +36,7 @@ KINDS = ("tabletop", "shelf", "bin")
 #: Smallest distance [m] of any obstacle to the target.
 TARGET_CLEARANCE_M = 0.06
 #: Smallest goal clearance [m] (:func:`scenarios.goal_clearance.goal_clearance`) of a scene.
-GOAL_CLEARANCE_M = 0.0
+GOAL_CLEARANCE_M = 0.005
 
 
 def _frame(robot: str | RobotFile):
