@@ -15,9 +15,10 @@ position ``p0``, heading ``h`` and length unit ``ell``, :func:`scenarios.traps.a
 
 Every obstacle keeps 0.06 m from the target and 2 cm from the arm's control spheres at the start
 (:func:`scenarios.suite.start_clearance`), and some posture puts the tool on the target with every control
-sphere clear of the obstacles (the goal clearance of :mod:`scenarios.goal_clearance` is at least
-:data:`GOAL_CLEARANCE_M`: a target no posture reaches without a collision is a scene no method can solve);
-a draw that fails any of these is drawn again.
+sphere at least 5 mm clear of the obstacles (the goal clearance of :mod:`scenarios.goal_clearance` is at
+least :data:`GOAL_CLEARANCE_M`); a draw that fails any of these is drawn again. A target no posture reaches
+without a collision is a scene no method can solve; one the arm reaches with less than 5 mm to spare is a
+gap the hand barely fits, which the suite leaves out (the suites page gives what that changed).
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ KINDS = ("tabletop", "shelf", "bin")
 
 #: Smallest distance [m] of any obstacle to the target.
 TARGET_CLEARANCE_M = 0.06
-#: Smallest goal clearance [m] (:func:`scenarios.goal_clearance.goal_clearance`) of a scene.
+#: Smallest goal clearance [m] (:func:`scenarios.goal_clearance.goal_clearance`) of a scene: 5 mm.
 GOAL_CLEARANCE_M = 0.005
 
 

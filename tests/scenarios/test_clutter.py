@@ -41,9 +41,28 @@ def test_a_draw_whose_target_no_posture_reaches_clear_of_the_obstacles_is_drawn_
         assert min(point_distance(_primitive(spec), target) for spec in specs) >= 0.06
     before = goal_clearance(robot, [_primitive(spec) for spec in unchecked[1]], unchecked[2])
     after = goal_clearance(robot, [_primitive(spec) for spec in checked[1]], checked[2])
-    assert before.clearance_m < 0.0 <= after.clearance_m
+    assert before.clearance_m < 0.0 and after.clearance_m >= GOAL_CLEARANCE_M
     # a scene the check passes at once is the draw it starts from
     assert str(clutter_scene(4242, 4, "ur5")) == str(clutter_scene(4242, 4, "ur5", goal_clearance_m=None))
+
+
+@pytest.mark.parametrize(("arm", "index"), [("xarm7", 1), ("ur5-by-path", 14)])
+def test_a_target_the_arm_reaches_with_less_than_the_floor_to_spare_is_drawn_again(arm, index):
+    """The xArm7's shelf 1 and the UR5's bin 14 (loaded by path) of seed 4242: clear, but by under 5 mm."""
+    from scenarios.clutter import _primitive, clutter_scene
+    from scenarios.goal_clearance import goal_clearance
+    from scenarios.robot_source import load_robot
+    from tests.scenarios.test_traps import ur5_by_path
+
+    robot = ur5_by_path() if arm == "ur5-by-path" else arm
+    tight, kept = clutter_scene(4242, index, robot, goal_clearance_m=0.0), clutter_scene(4242, index, robot)
+    assert tight[0] == kept[0] and str(tight) != str(kept)
+    before, after = (
+        goal_clearance(load_robot(robot), [_primitive(spec) for spec in specs], target).clearance_m
+        for _, specs, target in (tight, kept)
+    )
+    assert 0.0 <= before < GOAL_CLEARANCE_M <= after
+    assert GOAL_CLEARANCE_M == 0.005
 
 
 def test_clutter_of_an_arm_loaded_by_path_is_that_of_the_same_arm_by_name():
