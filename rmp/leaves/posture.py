@@ -213,8 +213,8 @@ class PostureProposal(Leaf):
             np.maximum(pm.low, -np.pi), np.minimum(pm.high, np.pi), (count - 2 - len(near), len(q))
         )
         starts = np.clip(np.vstack([q, self._home, near, far]), pm.low, pm.high)[:count]
-        iterations = int(self.ik_clear_iterations)
-        Q, errors = solve_ik(pm, self.target, starts, self.obstacles, self.ik_margin, 60, iterations)
+        push = int(self.ik_clear_iterations)
+        Q, errors = solve_ik(pm, self.target, starts, self.obstacles, self.ik_margin, clear_iterations=push)
         good = errors < self.ik_tolerance
         Q = nearest_turns(pm, Q[good], q)
         if len(Q):
